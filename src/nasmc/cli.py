@@ -1,0 +1,110 @@
+"""The ``nasmc`` command line: thin commands over the public functions.
+
+Every command turns a :class:`nasmc.NasmcError` into one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from collections.abc import Callable, Sequence
+
+from .catalog import EXAMPLES, examples, resolve_robot
+from .errors import NasmcError
+from .skew import check_skew_symmetry
+
+#: Each command module registers itself here: name -> (help, add_arguments, run).
+Command = tuple[str, Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]
+
+
+def _add_check_skew(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("robot", help=f"an example name ({', '.join(examples())}) or a URDF path")
+    parser.add_argument("--samples", type=int, default=50, help="random states to check (default 50)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the random states (default 0)")
+    parser.add_argument("--tolerance", type=float, default=1e-6, help="relative tolerance (default 1e-6)")
+    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+
+
+def _run_check_skew(args: argparse.Namespace) -> int:
+    robot = resolve_robot(args.robot)
+    report = check_skew_symmetry(robot, samples=args.samples, seed=args.seed, tolerance=args.tolerance)
+    if args.json:
+        print(json.dumps(report.to_dict()))
+    else:
+        verdict = "holds" if report.ok else "DOES NOT hold"
+        print(f"Property 1 (Ṁ − 2C skew-symmetric) {verdict} for {robot.name} ({robot.ndof} DOF)")
+        print(f"  samples:                       {report.samples} (seed {args.seed})")
+        print(f"  worst ‖N + Nᵀ‖ / (‖Ṁ‖ + 2‖C‖):   {report.max_rel_error:.3e} (tolerance {report.tolerance:.0e})")
+        print(f"  worst |xᵀ(Ṁ − 2C)x|, ‖x‖ = 1:   {report.max_quadratic_form:.3e} N·m·s")
+        print("  Ṁ from central finite differences of M(q) along dq; C from Pinocchio.")
+    return 0 if report.ok else 1
+
+
+def _add_examples(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print the names as JSON")
+
+
+def _run_examples(args: argparse.Namespace) -> int:
+    if args.json:
+        print(json.dumps(examples()))
+    else:
+        for name in examples():
+            print(f"{name:10s} {EXAMPLES[name].description}")
+    return 0
+
+
+COMMANDS: dict[str, Command] = {
+    "check-skew": ("check Property 1 (Ṁ − 2C skew-symmetric) numerically", _add_check_skew, _run_check_skew),
+    "examples": ("list the example robots", _add_examples, _run_examples),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``nasmc`` with every command."""
+    from . import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="nasmc",
+        description="Adaptive sliding-mode trajectory control of robot manipulators on Pinocchio.",
+    )
+    parser.add_argument("--version", action="version", version=f"nasmc {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (help_text, add_arguments, _) in COMMANDS.items():
+        add_arguments(commands.add_parser(name, help=help_text, description=help_text))
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line.
+
+    Returns:
+        The exit status: 0 success, 1 a check that failed, 2 bad input.
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return 2
+    _, _, run = COMMANDS[args.command]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.showwarning = _show_warning
+            return run(args)
+    except NasmcError as error:
+        print(f"nasmc {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"nasmc {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:  # type: ignore[no-untyped-def]
+    """Warnings as one line on stderr, without the source line."""
+    print(f"nasmc: warning: {message}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,116 @@
+"""The exceptions of nasmc.
+
+Every error that bad input can cause is a :class:`NasmcError`. Each subclass says what is wrong
+and what to do about it, and carries the offending data as attributes.
+"""
+
+from __future__ import annotations
+
+
+class NasmcError(Exception):
+    """Root of every error nasmc raises on bad input or an impossible request."""
+
+
+class URDFError(NasmcError):
+    """A URDF file is missing, malformed or describes something nasmc cannot use.
+
+    Attributes:
+        path: The file concerned.
+        line: The line the parser points at, when it says.
+    """
+
+    def __init__(self, path: object, problem: str, *, line: int | None = None, fix: str = "") -> None:
+        self.path = str(path)
+        self.line = line
+        where = f"{self.path}:{line}" if line is not None else self.path
+        message = f"URDF {where}: {problem}"
+        if fix:
+            message += f"; {fix}"
+        super().__init__(message)
+
+
+class ModelError(NasmcError):
+    """A robot model that nasmc cannot control (floating base, no degree of freedom, ...)."""
+
+
+class UnknownNameError(NasmcError, KeyError):
+    """A name (example robot, joint, controller) that does not exist.
+
+    Attributes:
+        kind: What was looked up ("joint", "example robot", ...).
+        name: The name given.
+        choices: The names that exist.
+    """
+
+    def __init__(self, kind: str, name: str, choices: list[str] | tuple[str, ...]) -> None:
+        self.kind = kind
+        self.name = name
+        self.choices = list(choices)
+        listed = ", ".join(self.choices) if self.choices else "(none)"
+        super().__init__(f"unknown {kind} {name!r}; choose one of: {listed}")
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
+
+
+class DimensionError(NasmcError, ValueError):
+    """An array argument has the wrong shape.
+
+    Attributes:
+        argument: The name of the argument.
+        expected: The expected shape.
+        got: The shape that was given.
+    """
+
+    def __init__(self, argument: str, expected: tuple[int, ...], got: tuple[int, ...], hint: str = "") -> None:
+        self.argument = argument
+        self.expected = expected
+        self.got = got
+        message = f"{argument} must have shape {expected}, got {got}"
+        if hint:
+            message += f"; {hint}"
+        super().__init__(message)
+
+
+class NonFiniteError(NasmcError, ValueError):
+    """An argument contains NaN or infinity.
+
+    Attributes:
+        argument: The name of the argument.
+    """
+
+    def __init__(self, argument: str) -> None:
+        self.argument = argument
+        super().__init__(f"{argument} contains NaN or infinite values; pass finite numbers only")
+
+
+class ParameterError(NasmcError, ValueError):
+    """A scalar or vector argument has a value outside its valid range.
+
+    Attributes:
+        argument: The name of the argument.
+        value: The value given.
+    """
+
+    def __init__(self, argument: str, value: object, problem: str) -> None:
+        self.argument = argument
+        self.value = value
+        super().__init__(f"{argument}={value!r}: {problem}")
+
+
+class SimulationError(NasmcError):
+    """A simulation diverged or produced non-finite values.
+
+    Attributes:
+        time: Simulated time at which it was detected [s].
+        joint: Name of the joint where it was detected.
+    """
+
+    def __init__(self, message: str, *, time: float, joint: str) -> None:
+        self.time = time
+        self.joint = joint
+        super().__init__(message)
+
+
+class ResultFileError(NasmcError):
+    """A saved result file that is missing, corrupt or from an incompatible version."""

@@ -1,0 +1,60 @@
+"""The command line: verdicts, JSON, and one-line errors with exit status 2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from nasmc.cli import main
+
+
+@pytest.mark.parametrize("name", ["two_link", "ur5", "panda"])
+def test_check_skew_json_reports_ok(name, capsys):
+    assert main(["check-skew", name, "--json", "--samples", "10"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["ok"] is True
+    assert report["samples"] == 10
+    assert 0 <= report["max_rel_error"] < 1e-6
+
+
+def test_check_skew_readable(capsys):
+    assert main(["check-skew", "two_link", "--samples", "5"]) == 0
+    assert "holds for two_link" in capsys.readouterr().out
+
+
+def test_check_skew_reports_failure_with_status_1(capsys):
+    # A tolerance no finite-difference check can meet makes the verdict fail: status 1, not 2.
+    assert main(["check-skew", "two_link", "--samples", "5", "--tolerance", "1e-30", "--json"]) == 1
+    assert json.loads(capsys.readouterr().out)["ok"] is False
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["check-skew", "ur6"], "unknown robot"),
+        (["check-skew", "/nonexistent/arm.urdf"], "no such file"),
+        (["check-skew", "two_link", "--samples", "0"], "samples=0"),
+    ],
+)
+def test_bad_input_is_one_line_and_status_2(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err
+
+
+def test_console_script_runs_in_a_subprocess():
+    done = subprocess.run(
+        [sys.executable, "-m", "nasmc.cli", "check-skew", "ur6"], capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 2
+    assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
+
+
+def test_examples_lists_the_robots(capsys):
+    assert main(["examples", "--json"]) == 0
+    assert {"two_link", "ur5", "panda"} <= set(json.loads(capsys.readouterr().out))
