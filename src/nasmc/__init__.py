@@ -6,6 +6,8 @@ made to run on any URDF arm.
 
 from .base_parameters import BaseParameters, base_parameters
 from .catalog import examples
+from .controllers import AdaptiveSlidingMode, Controller
+from .disturbances import Disturbance, FunctionDisturbance, GaussianVibration, PiecewiseConstant, Sum
 from .errors import (
     DimensionError,
     ModelError,
@@ -17,7 +19,11 @@ from .errors import (
     UnknownNameError,
     URDFError,
 )
+from .metrics import Metrics, compute_metrics, lyapunov_function, torque_oscillation
+from .references import ConstantReference, QuinticPath, Reference, Sinusoid
+from .result import Result
 from .robot import PARAMETER_NAMES, JointLimits, Robot
+from .simulator import simulate
 from .skew import SkewReport, check_skew_symmetry, mass_matrix_derivative
 from .urdf import MissingMeshWarning
 
@@ -25,23 +31,40 @@ __version__ = "0.1.0"
 
 __all__ = [
     "PARAMETER_NAMES",
+    "AdaptiveSlidingMode",
     "BaseParameters",
+    "ConstantReference",
+    "Controller",
     "DimensionError",
+    "Disturbance",
+    "FunctionDisturbance",
+    "GaussianVibration",
     "JointLimits",
+    "Metrics",
     "MissingMeshWarning",
     "ModelError",
     "NasmcError",
     "NonFiniteError",
     "ParameterError",
+    "PiecewiseConstant",
+    "QuinticPath",
+    "Reference",
+    "Result",
     "ResultFileError",
     "Robot",
     "SimulationError",
+    "Sinusoid",
     "SkewReport",
+    "Sum",
     "URDFError",
     "UnknownNameError",
     "__version__",
     "base_parameters",
     "check_skew_symmetry",
+    "compute_metrics",
     "examples",
+    "lyapunov_function",
     "mass_matrix_derivative",
+    "simulate",
+    "torque_oscillation",
 ]

@@ -55,7 +55,50 @@ def _run_examples(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_reproduce(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", default="paper_run", help="folder for the result and figures (default paper_run)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the vibration torque (default 0)")
+    parser.add_argument("--no-vibration", action="store_true", help="leave out the vibration torque τ_v")
+    parser.add_argument("--duration", type=float, default=None, help="simulated time [s] (default 20, the paper's)")
+    parser.add_argument("--force", action="store_true", help="overwrite the files of an earlier run in --out")
+    parser.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
+
+
+def _run_reproduce(args: argparse.Namespace) -> int:
+    from . import paper
+
+    options = {} if args.duration is None else {"duration": args.duration}
+    show = not args.json and sys.stderr.isatty()
+    report = paper.reproduce(
+        args.out,
+        seed=args.seed,
+        vibration_on=not args.no_vibration,
+        progress=_progress_bar("simulating the paper's study") if show else None,
+        force=args.force,
+        **options,
+    )
+    report.pop("result")
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(paper.format_tables(report))
+    print("\nFiles:")
+    for path in report["files"]:
+        print(f"  {path}")
+    print("How each number is computed, and the paper's errata: docs/reproduction.md")
+    return 0
+
+
+def _progress_bar(label: str) -> Callable[[float], None]:
+    def show(fraction: float) -> None:
+        end = "\n" if fraction >= 1.0 else ""
+        print(f"\r{label}: {100 * fraction:5.1f} %", end=end, file=sys.stderr, flush=True)
+
+    return show
+
+
 COMMANDS: dict[str, Command] = {
+    "reproduce": ("run the paper's two-link study and compare with its Tables 2–4", _add_reproduce, _run_reproduce),
     "check-skew": ("check Property 1 (Ṁ − 2C skew-symmetric) numerically", _add_check_skew, _run_check_skew),
     "examples": ("list the example robots", _add_examples, _run_examples),
 }

@@ -114,3 +114,16 @@ class SimulationError(NasmcError):
 
 class ResultFileError(NasmcError):
     """A saved result file that is missing, corrupt or from an incompatible version."""
+
+
+class OutputExistsError(NasmcError):
+    """Output files of an earlier run exist and would be overwritten.
+
+    Attributes:
+        paths: The files that exist.
+    """
+
+    def __init__(self, paths: list[str]) -> None:
+        self.paths = list(paths)
+        shown = ", ".join(self.paths[:3]) + (" ..." if len(self.paths) > 3 else "")
+        super().__init__(f"{shown} already exist(s); choose another --out folder or pass --force to overwrite")

@@ -214,6 +214,17 @@ class Robot:
         return [self._model.names[j] for j in range(1, self._model.njoints)]
 
     @property
+    def joint_kinds(self) -> list[str]:
+        """Kind of each joint: ``"revolute"``, ``"continuous"`` or ``"prismatic"``."""
+        kinds = []
+        for j in range(1, self._model.njoints):
+            short = self._model.joints[j].shortname()
+            kinds.append(
+                "prismatic" if "JointModelP" in short else "continuous" if self._model.joints[j].nq == 2 else "revolute"
+            )
+        return kinds
+
+    @property
     def body_names(self) -> list[str]:
         """Names of the bodies that carry parameters: one per joint, named by its joint."""
         return self.joint_names

@@ -1,0 +1,187 @@
+"""The adaptive sliding-mode law of Mustafa, Hamarash and Crane (2020), Eq. 13 and its adaptation law."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from ..errors import DimensionError, NonFiniteError, ParameterError
+from ..robot import Robot
+from .base import Controller, gain_vector
+
+SWITCHING_FUNCTIONS = ("sign", "sat", "tanh")
+
+
+class AdaptiveSlidingMode(Controller):
+    """τ = Y θ̂ + K1 η + K2 sgn(η), with θ̂̇ = Λ Yᵀ η (the paper's Eq. 13 and adaptation law).
+
+    With Δq = q_d − q, the sliding variable is η = Δq̇ + σ Δq (Eq. 3) and Y is the Slotine–Li
+    regressor of Eq. 11 at dq_r = dq_d + σ Δq, ddq_r = ddq_d + σ Δq̇, so that
+    Y θ = M ddq_r + C(q, dq) dq_r + g for the controller's model. The estimate is integrated
+    with explicit Euler at the control rate: the torque of step k uses θ̂_k, then
+    θ̂_{k+1} = θ̂_k + T Λ Yᵀ η_k.
+
+    With K2 = 0 this is the Slotine–Li adaptive controller; with Λ = 0 the estimate stays at θ̂(0).
+    """
+
+    name = "adaptive_sliding_mode"
+
+    def __init__(
+        self,
+        robot: Robot,
+        K1: npt.ArrayLike,
+        K2: npt.ArrayLike,
+        sigma: npt.ArrayLike,
+        Lambda: npt.ArrayLike,
+        theta0: npt.ArrayLike | None = None,
+        switching: str = "sign",
+        boundary: float | None = None,
+        parameters: str = "standard",
+    ) -> None:
+        """Build the controller.
+
+        Args:
+            robot: The controller's model: it supplies the regressor (its kinematics) and, with
+                ``parameters="base"``, the base-parameter map.
+            K1: Feedback gain per joint, > 0 [N·m·s/rad].
+            K2: Switching gain per joint, ≥ 0 [N·m]; it must exceed the disturbance bound (Eq. 19).
+            sigma: Error filter gain σ per joint, > 0 [1/s] (Eq. 3).
+            Lambda: Adaptation gain Λ, a scalar or one value per adapted parameter, ≥ 0.
+            theta0: Initial estimate θ̂(0), standard parameters (10·bodies) or, with
+                ``parameters="base"``, base parameters; default zeros (nothing known).
+            switching: ``"sign"`` (the paper), ``"sat"`` (boundary layer: clip(η/boundary, −1, 1))
+                or ``"tanh"`` (tanh(η/boundary)).
+            boundary: Boundary-layer width for ``"sat"`` and ``"tanh"`` [rad/s].
+            parameters: ``"standard"`` adapts the 10·bodies standard parameters; ``"base"`` adapts
+                the identifiable base parameters only (:meth:`Robot.base_parameters`).
+        """
+        super().__init__(robot)
+        n = robot.ndof
+        self.K1 = gain_vector("K1", K1, n)
+        self.K2 = gain_vector("K2", K2, n, allow_zero=True)
+        self.sigma = gain_vector("sigma", sigma, n)
+        if switching not in SWITCHING_FUNCTIONS:
+            raise ParameterError("switching", switching, f"use one of {', '.join(SWITCHING_FUNCTIONS)}")
+        if switching == "sign":
+            if boundary is not None:
+                raise ParameterError("boundary", boundary, 'only "sat" and "tanh" switching take a boundary')
+        elif boundary is None or not (np.isfinite(boundary) and boundary > 0):
+            raise ParameterError("boundary", boundary, f'"{switching}" switching needs a positive boundary width')
+        self.switching = switching
+        self.boundary = None if boundary is None else float(boundary)
+        self._switch = _switching_function(switching, self.boundary)
+        if parameters not in ("standard", "base"):
+            raise ParameterError("parameters", parameters, 'use "standard" or "base"')
+        self.parameters = parameters
+        if parameters == "base":
+            self.base = robot.base_parameters()
+            self._columns: NDArray[np.int64] | None = self.base.columns
+            count = self.base.rank
+        else:
+            self.base = None
+            self._columns = None
+            count = robot.parameter_count
+        self.Lambda = gain_vector("Lambda", Lambda, count, allow_zero=True)
+        self.theta0 = self._initial_estimate(theta0, count)
+        self._theta_hat = self.theta0.copy()
+        self._eta = np.zeros(n)
+
+    def _initial_estimate(self, theta0: npt.ArrayLike | None, count: int) -> NDArray[np.float64]:
+        if theta0 is None:
+            return np.zeros(count)
+        theta = np.asarray(theta0, dtype=float)
+        if self.base is not None and theta.shape == (self.robot.parameter_count,):
+            theta = self.base.from_standard(theta)
+        if theta.shape != (count,):
+            hint = "standard parameters" if self.base is None else "standard or base parameters"
+            raise DimensionError("theta0", (count,), theta.shape, f"give {hint} of the controller's robot")
+        if not np.all(np.isfinite(theta)):
+            raise NonFiniteError("theta0")
+        return theta.copy()
+
+    def reset(self) -> None:
+        """Return θ̂ to θ̂(0) and η to zero."""
+        self._theta_hat[:] = self.theta0
+        self._eta[:] = 0.0
+
+    @property
+    def estimate(self) -> NDArray[np.float64]:
+        """The current estimate θ̂ (standard or base parameters, as chosen)."""
+        return self._theta_hat
+
+    @property
+    def sliding_variable(self) -> NDArray[np.float64]:
+        """η of the last step [rad/s]."""
+        return self._eta
+
+    def regressor(
+        self, q: NDArray[np.float64], dq: NDArray[np.float64], dq_r: NDArray[np.float64], ddq_r: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """The regressor the law uses: Y (standard) or its base columns, shape (ndof, parameters)."""
+        full = self.robot._regressor(q, dq, dq_r, ddq_r)
+        return full if self._columns is None else full[:, self._columns]
+
+    def model_torque(
+        self,
+        q: npt.ArrayLike,
+        dq: npt.ArrayLike,
+        q_d: npt.ArrayLike,
+        dq_d: npt.ArrayLike,
+        ddq_d: npt.ArrayLike,
+    ) -> NDArray[np.float64]:
+        """The certainty-equivalence term Y θ̂ at a state, without stepping [N·m]."""
+        check = self.robot._check_vector
+        q, dq, q_d, dq_d, ddq_d = (
+            check(n, v) for n, v in zip(("q", "dq", "q_d", "dq_d", "ddq_d"), (q, dq, q_d, dq_d, ddq_d), strict=True)
+        )
+        error = q_d - q
+        return self.regressor(q, dq, dq_d + self.sigma * error, ddq_d + self.sigma * (dq_d - dq)) @ self._theta_hat
+
+    def step(
+        self,
+        q: NDArray[np.float64],
+        dq: NDArray[np.float64],
+        q_d: NDArray[np.float64],
+        dq_d: NDArray[np.float64],
+        ddq_d: NDArray[np.float64],
+        period: float,
+    ) -> NDArray[np.float64]:
+        """τ of Eq. 13 for this period, then the Euler step of θ̂̇ = Λ Yᵀ η."""
+        error = q_d - q
+        error_rate = dq_d - dq
+        sigma = self.sigma
+        eta = error_rate + sigma * error  # Eq. 3
+        self._eta = eta
+        regressor = self.regressor(q, dq, dq_d + sigma * error, ddq_d + sigma * error_rate)  # Eq. 11
+        tau = regressor @ self._theta_hat + self.K1 * eta + self.K2 * self._switch(eta)  # Eq. 13
+        self._theta_hat += (period * self.Lambda) * (eta @ regressor)  # θ̂̇ = Λ Yᵀ η
+        return tau
+
+    def settings(self) -> dict[str, object]:
+        """Gains and options as JSON-ready values."""
+        return {
+            "K1": self.K1.tolist(),
+            "K2": self.K2.tolist(),
+            "sigma": self.sigma.tolist(),
+            "Lambda": self.Lambda.tolist() if np.ptp(self.Lambda) else float(self.Lambda[0]),
+            "switching": self.switching,
+            "boundary": self.boundary,
+            "parameters": self.parameters,
+        }
+
+    def closed_loop_rate(self, q: NDArray[np.float64]) -> float:
+        """Largest eigenvalue of M(q)⁻¹ K1, the fastest decay rate of η [1/s]."""
+        mass = self.robot.mass_matrix(q)
+        return float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(mass, np.diag(self.K1))))))
+
+
+def _switching_function(kind: str, boundary: float | None) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    if kind == "sign":
+        return np.sign
+    width = float(boundary)  # type: ignore[arg-type]
+    if kind == "sat":
+        return lambda eta: np.clip(eta / width, -1.0, 1.0)
+    return lambda eta: np.tanh(eta / width)

@@ -1,0 +1,261 @@
+"""A digital controller at a fixed rate driving a continuous plant (zero-order hold, fixed-step RK4 on ABA)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .controllers.base import Controller
+from .disturbances import Disturbance
+from .errors import DimensionError, ParameterError, SimulationError
+from .references import Reference
+from .result import Result
+from .robot import Robot, as_array
+
+
+def simulate(
+    robot: Robot,
+    controller: Controller,
+    reference: Reference,
+    duration: float,
+    control_rate: float,
+    disturbance: Disturbance | None = None,
+    q0: npt.ArrayLike | None = None,
+    dq0: npt.ArrayLike | None = None,
+    *,
+    substeps: int = 1,
+    velocity_bound: float | None = None,
+    progress: Callable[[float], None] | None = None,
+    meta: dict[str, Any] | None = None,
+) -> Result:
+    """Simulate a controller on a plant.
+
+    The controller runs every T = 1 / control_rate seconds on the measured state and holds its
+    torque over the period (zero-order hold). The plant M q̈ + C q̇ + g = τ − τ_d (Eq. 1) is
+    integrated with ``substeps`` classical RK4 steps per period on Pinocchio's ABA. The
+    disturbance is sampled at the start of each RK4 step. The controller is reset first, so the
+    same inputs always give the same result.
+
+    Args:
+        robot: The plant. The controller may believe in another model (``controller.robot``,
+            e.g. from :meth:`Robot.with_parameters`) with the same joints.
+        controller: The control law.
+        reference: The desired trajectory.
+        duration: Simulated time [s]; the run has round(duration · control_rate) steps.
+        control_rate: Controller rate [Hz].
+        disturbance: External torque τ_d(t) [N·m], or None.
+        q0: Initial positions [rad]; default q_d(0).
+        dq0: Initial velocities [rad/s]; default zero (the arm at rest).
+        substeps: RK4 steps per control period (≥ 1).
+        velocity_bound: A speed [rad/s] beyond which the run is declared diverged; default
+            100 × the URDF velocity limit, or 1000 rad/s where none is given.
+        progress: Called with the completed fraction (0 to 1) about a hundred times per run.
+        meta: Extra metadata to store in the result (e.g. the scenario's seed).
+
+    Returns:
+        The result, one row per control step.
+
+    Raises:
+        SimulationError: The state left the bound or stopped being finite (when, which joint and
+            the likely cause are in the message).
+        DimensionError, ParameterError: Inconsistent or invalid arguments.
+    """
+    n = robot.ndof
+    _check_inputs(robot, controller, reference, disturbance)
+    duration = _positive("duration", duration)
+    control_rate = _positive("control_rate", control_rate)
+    if not isinstance(substeps, int | np.integer) or substeps < 1:
+        raise ParameterError("substeps", substeps, "use an integer >= 1 (RK4 steps per control period)")
+    steps = round(duration * control_rate)
+    if steps < 1:
+        raise ParameterError("duration", duration, f"shorter than one control period ({1 / control_rate:g} s)")
+    period = 1.0 / control_rate
+    times = np.arange(steps) / control_rate
+    q_des, dq_des, ddq_des = reference.evaluate(times)
+    plant_times = np.arange(steps * substeps) / (control_rate * substeps)
+    applied = np.zeros((steps * substeps, n)) if disturbance is None else disturbance.torque(plant_times)
+    q = (q_des[0] if q0 is None else as_array("q0", q0, (n,))).astype(float).copy()
+    dq = (np.zeros(n) if dq0 is None else as_array("dq0", dq0, (n,))).astype(float).copy()
+    bound = _velocity_bound(robot, velocity_bound)
+
+    controller.reset()
+    estimate = controller.estimate
+    q_log = np.empty((steps, n))
+    dq_log = np.empty((steps, n))
+    tau_log = np.empty((steps, n))
+    eta_log = np.empty((steps, n)) if controller.sliding_variable is not None else None
+    theta_log = np.empty((steps, estimate.shape[0])) if estimate is not None else None
+    call_seconds = np.empty(steps)
+    integrate = _rk4(robot, period / substeps)
+    report_every = max(1, steps // 100)
+    clock = time.perf_counter
+    wall_start = clock()
+    for k in range(steps):
+        q_log[k] = q
+        dq_log[k] = dq
+        if theta_log is not None:
+            theta_log[k] = controller.estimate
+        start = clock()
+        tau = controller.step(q, dq, q_des[k], dq_des[k], ddq_des[k], period)
+        call_seconds[k] = clock() - start
+        tau_log[k] = tau
+        if eta_log is not None:
+            eta_log[k] = controller.sliding_variable
+        for s in range(substeps):
+            q, dq = integrate(q, dq, tau - applied[k * substeps + s])
+        if not np.abs(dq).max() <= bound:  # also catches NaN
+            raise _divergence(robot, controller, (k + 1) * period, q, dq, bound, control_rate, q_log[0])
+        if progress is not None and k % report_every == 0:
+            progress(k / steps)
+    wall_seconds = clock() - wall_start
+    if progress is not None:
+        progress(1.0)
+    info: dict[str, Any] = {
+        "robot": robot.name,
+        "urdf_path": robot.urdf_path,
+        "gravity": robot.gravity_magnitude,
+        "joint_names": robot.joint_names,
+        "joint_kinds": robot.joint_kinds,
+        "control_rate": control_rate,
+        "duration": steps / control_rate,
+        "substeps": substeps,
+        "controller": controller.name,
+        "controller_settings": controller.settings(),
+        "plant_parameters": robot.parameters.tolist(),
+        "parameter_names": _estimate_names(controller),
+        "timing": {
+            "calls": steps,
+            "total_s": float(call_seconds.sum()),
+            "us_per_call": float(call_seconds.mean() * 1e6),
+            "median_us_per_call": float(np.median(call_seconds) * 1e6),
+            "wall_s": wall_seconds,
+        },
+        "nasmc_version": _version(),
+    }
+    info.update(meta or {})
+    return Result(
+        t=times,
+        q=q_log,
+        dq=dq_log,
+        q_des=q_des,
+        dq_des=dq_des,
+        ddq_des=ddq_des,
+        tau=tau_log,
+        disturbance=applied[::substeps].copy(),
+        eta=eta_log,
+        theta_hat=theta_log,
+        meta=info,
+    )
+
+
+def _rk4(robot: Robot, h: float) -> Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], Any]:
+    """One classical RK4 step of q̈ = ABA(q, q̇, u) with u held, for the plant ``robot``."""
+    model, data, config = robot.model, robot.data, robot._config
+    aba = pin.aba
+    half, sixth = 0.5 * h, h / 6.0
+
+    def step(q: NDArray[np.float64], dq: NDArray[np.float64], u: NDArray[np.float64]) -> tuple[Any, Any]:
+        a1 = aba(model, data, config(q), dq, u).copy()
+        q2, v2 = q + half * dq, dq + half * a1
+        a2 = aba(model, data, config(q2), v2, u).copy()
+        q3, v3 = q + half * v2, dq + half * a2
+        a3 = aba(model, data, config(q3), v3, u).copy()
+        q4, v4 = q + h * v3, dq + h * a3
+        a4 = aba(model, data, config(q4), v4, u)
+        return q + sixth * (dq + 2.0 * (v2 + v3) + v4), dq + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+
+    return step
+
+
+def _check_inputs(robot: Robot, controller: Controller, reference: Reference, disturbance: Disturbance | None) -> None:
+    if not isinstance(robot, Robot):
+        raise ParameterError("robot", type(robot).__name__, "pass the plant as a nasmc.Robot")
+    if not isinstance(controller, Controller):
+        raise ParameterError("controller", type(controller).__name__, "pass a nasmc controller")
+    if not isinstance(reference, Reference):
+        raise ParameterError("reference", type(reference).__name__, "pass a nasmc Reference (e.g. nasmc.Sinusoid)")
+    n = robot.ndof
+    if controller.robot.joint_names != robot.joint_names:
+        raise DimensionError(
+            "controller.robot",
+            (n,),
+            (controller.robot.ndof,),
+            f"the controller's model has joints {controller.robot.joint_names}, the plant {robot.joint_names}",
+        )
+    if reference.ndof != n:
+        raise DimensionError("reference", (n,), (reference.ndof,), f"one desired trajectory per joint of {robot.name}")
+    if disturbance is not None:
+        if not isinstance(disturbance, Disturbance):
+            raise ParameterError("disturbance", type(disturbance).__name__, "pass a nasmc Disturbance or None")
+        if disturbance.ndof != n:
+            raise DimensionError("disturbance", (n,), (disturbance.ndof,), f"one torque per joint of {robot.name}")
+
+
+def _positive(argument: str, value: object) -> float:
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(argument, value, "expected a number") from None
+    if not (np.isfinite(number) and number > 0):
+        raise ParameterError(argument, value, "must be a positive, finite number")
+    return number
+
+
+def _velocity_bound(robot: Robot, bound: float | None) -> float:
+    if bound is not None:
+        return _positive("velocity_bound", bound)
+    limits = robot.limits.velocity
+    finite = limits[np.isfinite(limits)]
+    return float(100.0 * finite.max()) if finite.size else 1000.0
+
+
+def _divergence(
+    robot: Robot,
+    controller: Controller,
+    t: float,
+    q: NDArray[np.float64],
+    dq: NDArray[np.float64],
+    bound: float,
+    control_rate: float,
+    q_start: NDArray[np.float64],
+) -> SimulationError:
+    bad = ~np.isfinite(dq) | ~np.isfinite(q) | (np.abs(dq) > bound)
+    joint = int(np.argmax(bad)) if bad.any() else int(np.argmax(np.abs(dq)))
+    name = robot.joint_names[joint]
+    what = (
+        "became non-finite" if not np.isfinite(dq[joint]) else f"reached {abs(dq[joint]):.3g} rad/s (bound {bound:g})"
+    )
+    message = f"simulation diverged at t = {t:.6g} s: the velocity of {name} {what}. "
+    rate = controller.closed_loop_rate(q_start)
+    if rate is not None:
+        product = rate / control_rate
+        message += (
+            f"Likely cause: the control rate {control_rate:g} Hz is too low for the gains: the fastest "
+            f"closed-loop rate is {rate:.3g} 1/s, so rate × period = {product:.2f}; "
+            f"use a control rate of at least {10 * rate:.3g} Hz or smaller gains"
+        )
+    else:
+        message += "Likely cause: gains too high for the control rate; raise the control rate or lower the gains"
+    return SimulationError(message, time=t, joint=name)
+
+
+def _estimate_names(controller: Controller) -> list[str] | None:
+    if controller.estimate is None:
+        return None
+    base = getattr(controller, "base", None)
+    if base is not None:
+        return list(base.names)
+    names = controller.robot.parameter_names
+    return names if len(names) == controller.estimate.shape[0] else None
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
