@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -30,6 +30,8 @@ def simulate(
     dq0: npt.ArrayLike | None = None,
     *,
     substeps: int = 1,
+    torque_limit: npt.ArrayLike | None = None,
+    plant_changes: Sequence[tuple[float, Robot]] = (),
     velocity_bound: float | None = None,
     progress: Callable[[float], None] | None = None,
     meta: dict[str, Any] | None = None,
@@ -53,6 +55,12 @@ def simulate(
         q0: Initial positions [rad]; default q_d(0).
         dq0: Initial velocities [rad/s]; default zero (the arm at rest).
         substeps: RK4 steps per control period (≥ 1).
+        torque_limit: Saturate the applied torque at ±limit per joint [N·m] (``"urdf"`` for the
+            URDF's effort limits), or None. The result records the saturated torque the plant
+            got in ``tau`` and how often saturation was active in ``meta["saturation"]``.
+        plant_changes: (time [s], robot) pairs: from each time on, the plant's dynamics are those
+            of that robot (same joints), e.g. a payload attached mid-run
+            (:func:`nasmc.uncertainty.with_payload`). The state carries over.
         velocity_bound: A speed [rad/s] beyond which the run is declared diverged; default
             100 × the URDF velocity limit, or 1000 rad/s where none is given.
         progress: Called with the completed fraction (0 to 1) about a hundred times per run.
@@ -83,6 +91,9 @@ def simulate(
     q = (q_des[0] if q0 is None else as_array("q0", q0, (n,))).astype(float).copy()
     dq = (np.zeros(n) if dq0 is None else as_array("dq0", dq0, (n,))).astype(float).copy()
     bound = _velocity_bound(robot, velocity_bound)
+    limit = _torque_limit(robot, torque_limit)
+    saturated = np.zeros(n, dtype=np.int64)
+    changes = _plant_changes(robot, plant_changes, control_rate)
 
     controller.reset()
     estimate = controller.estimate
@@ -92,7 +103,8 @@ def simulate(
     eta_log = np.empty((steps, n)) if controller.sliding_variable is not None else None
     theta_log = np.empty((steps, estimate.shape[0])) if estimate is not None else None
     call_seconds = np.empty(steps)
-    integrate = _rk4(robot, period / substeps)
+    plant = robot
+    integrate = _rk4(plant, period / substeps)
     report_every = max(1, steps // 100)
     clock = time.perf_counter
     wall_start = clock()
@@ -104,13 +116,19 @@ def simulate(
         start = clock()
         tau = controller.step(q, dq, q_des[k], dq_des[k], ddq_des[k], period)
         call_seconds[k] = clock() - start
+        if limit is not None:
+            saturated += np.abs(tau) > limit
+            tau = np.clip(tau, -limit, limit)
         tau_log[k] = tau
+        if changes and changes[0][0] == k:
+            plant = changes.pop(0)[1]
+            integrate = _rk4(plant, period / substeps)
         if eta_log is not None:
             eta_log[k] = controller.sliding_variable
         for s in range(substeps):
             q, dq = integrate(q, dq, tau - applied[k * substeps + s])
         if not np.abs(dq).max() <= bound:  # also catches NaN
-            raise _divergence(robot, controller, (k + 1) * period, q, dq, bound, control_rate, q_log[0])
+            raise _divergence(plant, controller, (k + 1) * period, q, dq, bound, control_rate, q_log[0])
         if progress is not None and k % report_every == 0:
             progress(k / steps)
     wall_seconds = clock() - wall_start
@@ -138,6 +156,16 @@ def simulate(
         },
         "nasmc_version": _version(),
     }
+    if limit is not None:
+        info["saturation"] = {
+            "limit": limit.tolist(),
+            "active_steps": saturated.tolist(),
+            "active_fraction": (saturated / steps).tolist(),
+        }
+    if plant_changes:
+        info["plant_changes"] = [
+            {"time": float(time_), "parameters": other.parameters.tolist()} for time_, other in plant_changes
+        ]
     info.update(meta or {})
     return Result(
         t=times,
@@ -195,6 +223,36 @@ def _check_inputs(robot: Robot, controller: Controller, reference: Reference, di
             raise ParameterError("disturbance", type(disturbance).__name__, "pass a nasmc Disturbance or None")
         if disturbance.ndof != n:
             raise DimensionError("disturbance", (n,), (disturbance.ndof,), f"one torque per joint of {robot.name}")
+
+
+def _torque_limit(robot: Robot, limit: npt.ArrayLike | str | None) -> NDArray[np.float64] | None:
+    if limit is None:
+        return None
+    if isinstance(limit, str):
+        if limit != "urdf":
+            raise ParameterError("torque_limit", limit, 'pass "urdf", one limit per joint [N·m], or None')
+        values = robot.limits.effort
+        if not np.all(np.isfinite(values)):
+            missing = [name for name, v in zip(robot.joint_names, values, strict=True) if not np.isfinite(v)]
+            raise ParameterError("torque_limit", limit, f"the URDF gives no effort limit for {', '.join(missing)}")
+        return values
+    values = np.broadcast_to(np.asarray(limit, dtype=float), (robot.ndof,)).copy()
+    if not np.all(values > 0):
+        raise ParameterError("torque_limit", values.tolist(), "limits must be positive [N·m]")
+    return values
+
+
+def _plant_changes(
+    robot: Robot, changes: Sequence[tuple[float, Robot]], control_rate: float
+) -> list[tuple[int, Robot]]:
+    steps = []
+    for when, other in changes:
+        if not isinstance(other, Robot) or other.joint_names != robot.joint_names:
+            raise ParameterError("plant_changes", when, "each change needs a Robot with the plant's joints")
+        if not (np.isfinite(when) and when >= 0):
+            raise ParameterError("plant_changes", when, "change times must be finite and >= 0 [s]")
+        steps.append((round(when * control_rate), other))
+    return sorted(steps, key=lambda item: item[0])
 
 
 def _positive(argument: str, value: object) -> float:
