@@ -95,7 +95,7 @@ def torque_oscillation(
         t: Times, shape (N,) [s], uniformly spaced.
         tau: Torque of one joint, shape (N,) [N·m].
         smoothing: Moving-average length [s].
-        window: Analysis window [s].
+        window: Analysis window [s]; a run shorter than that is one window.
         band: Relative settling band.
         steady: Length of the final stretch that defines the steady amplitude [s].
 
@@ -109,10 +109,8 @@ def torque_oscillation(
     kernel = np.ones(width) / width
     padded = np.pad(tau, (width // 2, width - 1 - width // 2), mode="edge")
     oscillation = tau - np.convolve(padded, kernel, mode="valid")
-    per_window = max(2, round(window / dt))
+    per_window = min(max(2, round(window / dt)), oscillation.shape[0])  # a short run is one window
     count = oscillation.shape[0] // per_window
-    if count < 1:
-        raise ParameterError("window", window, f"longer than the run ({t[-1] - t[0] + dt:g} s)")
     blocks = oscillation[: count * per_window].reshape(count, per_window)
     signs = np.signbit(blocks)
     crossings = np.count_nonzero(signs[:, 1:] != signs[:, :-1], axis=1)

@@ -155,6 +155,7 @@ def simulate(
             "wall_s": wall_seconds,
         },
         "nasmc_version": _version(),
+        "final_state": {"q": q.tolist(), "dq": dq.tolist(), "t": steps / control_rate},
     }
     if limit is not None:
         info["saturation"] = {
