@@ -7,7 +7,7 @@ module only turns them into the paper's notation (Eq. 1 and Eq. 11) and guards t
 from __future__ import annotations
 
 import warnings
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -288,6 +288,14 @@ class Robot:
         """
         return self._config(self._check_vector("q", q)).copy()
 
+    def configuration_function(self) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+        """An unchecked, allocation-free version of :meth:`configuration`, for inner loops.
+
+        The returned function may return its argument itself (no continuous joint) or a buffer
+        that its next call overwrites.
+        """
+        return self._config if self._continuous else _identity
+
     def _config(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Unchecked :meth:`configuration`, into a buffer reused by the next call."""
         if not self._continuous:
@@ -413,6 +421,10 @@ class Robot:
 
     def _check_array(self, argument: str, value: npt.ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
         return as_array(argument, value, shape, hint=f"one value per degree of freedom of {self.name}")
+
+
+def _identity(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    return q
 
 
 def as_array(argument: str, value: npt.ArrayLike, shape: tuple[int, ...], hint: str = "") -> NDArray[np.float64]:

@@ -11,6 +11,7 @@ import numpy.typing as npt
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from . import kernels
 from .controllers.base import Controller
 from .disturbances import Disturbance
 from .errors import DimensionError, ParameterError, SimulationError
@@ -88,8 +89,6 @@ def simulate(
     q_des, dq_des, ddq_des = reference.evaluate(times)
     plant_times = np.arange(steps * substeps) / (control_rate * substeps)
     applied = np.zeros((steps * substeps, n)) if disturbance is None else disturbance.torque(plant_times)
-    q = (q_des[0] if q0 is None else as_array("q0", q0, (n,))).astype(float).copy()
-    dq = (np.zeros(n) if dq0 is None else as_array("dq0", dq0, (n,))).astype(float).copy()
     bound = _velocity_bound(robot, velocity_bound)
     limit = _torque_limit(robot, torque_limit)
     saturated = np.zeros(n, dtype=np.int64)
@@ -97,20 +96,24 @@ def simulate(
 
     controller.reset()
     estimate = controller.estimate
-    q_log = np.empty((steps, n))
-    dq_log = np.empty((steps, n))
+    # One extra row: the plant integrates from row k straight into row k + 1; the last row is the
+    # final state.
+    q_log = np.empty((steps + 1, n))
+    dq_log = np.empty((steps + 1, n))
+    q_log[0] = q_des[0] if q0 is None else as_array("q0", q0, (n,))
+    dq_log[0] = 0.0 if dq0 is None else as_array("dq0", dq0, (n,))
     tau_log = np.empty((steps, n))
     eta_log = np.empty((steps, n)) if controller.sliding_variable is not None else None
     theta_log = np.empty((steps, estimate.shape[0])) if estimate is not None else None
     call_seconds = np.empty(steps)
+    scratch = [(np.empty(n), np.empty(n)), (np.empty(n), np.empty(n))]
     plant = robot
     integrate = _rk4(plant, period / substeps)
     report_every = max(1, steps // 100)
     clock = time.perf_counter
     wall_start = clock()
     for k in range(steps):
-        q_log[k] = q
-        dq_log[k] = dq
+        q, dq = q_log[k], dq_log[k]
         if theta_log is not None:
             theta_log[k] = controller.estimate
         start = clock()
@@ -120,14 +123,20 @@ def simulate(
             saturated += np.abs(tau) > limit
             tau = np.clip(tau, -limit, limit)
         tau_log[k] = tau
+        if eta_log is not None:
+            eta_log[k] = controller.sliding_variable
         if changes and changes[0][0] == k:
             plant = changes.pop(0)[1]
             integrate = _rk4(plant, period / substeps)
-        if eta_log is not None:
-            eta_log[k] = controller.sliding_variable
-        for s in range(substeps):
-            q, dq = integrate(q, dq, tau - applied[k * substeps + s])
-        if not np.abs(dq).max() <= bound:  # also catches NaN
+        if substeps == 1:
+            q, dq = q_log[k + 1], dq_log[k + 1]
+            fastest = integrate(q_log[k], dq_log[k], tau - applied[k], q, dq)
+        else:
+            for s in range(substeps):
+                q_next, dq_next = (q_log[k + 1], dq_log[k + 1]) if s == substeps - 1 else scratch[s % 2]
+                fastest = integrate(q, dq, tau - applied[k * substeps + s], q_next, dq_next)
+                q, dq = q_next, dq_next
+        if not fastest <= bound:  # also catches NaN
             raise _divergence(plant, controller, (k + 1) * period, q, dq, bound, control_rate, q_log[0])
         if progress is not None and k % report_every == 0:
             progress(k / steps)
@@ -155,7 +164,7 @@ def simulate(
             "wall_s": wall_seconds,
         },
         "nasmc_version": _version(),
-        "final_state": {"q": q.tolist(), "dq": dq.tolist(), "t": steps / control_rate},
+        "final_state": {"q": q_log[steps].tolist(), "dq": dq_log[steps].tolist(), "t": steps / control_rate},
     }
     if limit is not None:
         info["saturation"] = {
@@ -170,8 +179,8 @@ def simulate(
     info.update(meta or {})
     return Result(
         t=times,
-        q=q_log,
-        dq=dq_log,
+        q=q_log[:steps],
+        dq=dq_log[:steps],
         q_des=q_des,
         dq_des=dq_des,
         ddq_des=ddq_des,
@@ -183,21 +192,66 @@ def simulate(
     )
 
 
-def _rk4(robot: Robot, h: float) -> Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], Any]:
-    """One classical RK4 step of q̈ = ABA(q, q̇, u) with u held, for the plant ``robot``."""
-    model, data, config = robot.model, robot.data, robot._config
+def _rk4(robot: Robot, h: float) -> Callable[..., float]:
+    """One classical RK4 step of q̈ = ABA(q, q̇, u) with u held, for the plant ``robot``.
+
+    The returned function takes (q, dq, u, q_out, dq_out), writes the new state into q_out and
+    dq_out, and returns max |dq_out|, or nan when the new state is not finite.
+    It uses the compiled kernels of :mod:`nasmc.kernels` when enabled.
+    """
+    if kernels.enabled():
+        return _rk4_compiled(robot, h)
+    return _rk4_plain(robot, h)
+
+
+def _rk4_plain(robot: Robot, h: float) -> Callable[..., float]:
+    model, data, config = robot.model, robot.data, robot.configuration_function()
     aba = pin.aba
     half, sixth = 0.5 * h, h / 6.0
 
-    def step(q: NDArray[np.float64], dq: NDArray[np.float64], u: NDArray[np.float64]) -> tuple[Any, Any]:
-        a1 = aba(model, data, config(q), dq, u).copy()
+    def step(
+        q: NDArray[np.float64],
+        dq: NDArray[np.float64],
+        u: NDArray[np.float64],
+        q_out: NDArray[np.float64],
+        dq_out: NDArray[np.float64],
+    ) -> float:
+        a1 = aba(model, data, config(q), dq, u)
         q2, v2 = q + half * dq, dq + half * a1
-        a2 = aba(model, data, config(q2), v2, u).copy()
+        a2 = aba(model, data, config(q2), v2, u)
         q3, v3 = q + half * v2, dq + half * a2
-        a3 = aba(model, data, config(q3), v3, u).copy()
+        a3 = aba(model, data, config(q3), v3, u)
         q4, v4 = q + h * v3, dq + h * a3
         a4 = aba(model, data, config(q4), v4, u)
-        return q + sixth * (dq + 2.0 * (v2 + v3) + v4), dq + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+        q_out[:] = q + sixth * (dq + 2.0 * (v2 + v3) + v4)
+        dq_out[:] = dq + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+        finite = np.all(np.isfinite(q_out)) and np.all(np.isfinite(dq_out))
+        return float(np.abs(dq_out).max()) if finite else np.nan
+
+    return step
+
+
+def _rk4_compiled(robot: Robot, h: float) -> Callable[..., float]:
+    model, data, config = robot.model, robot.data, robot.configuration_function()
+    aba, stage, finish = pin.aba, kernels.rk4_stage, kernels.rk4_finish
+    half = 0.5 * h
+    q2, v2, q3, v3, q4, v4 = (np.zeros(robot.ndof) for _ in range(6))
+
+    def step(
+        q: NDArray[np.float64],
+        dq: NDArray[np.float64],
+        u: NDArray[np.float64],
+        q_out: NDArray[np.float64],
+        dq_out: NDArray[np.float64],
+    ) -> float:
+        a1 = aba(model, data, config(q), dq, u)
+        stage(q, dq, dq, a1, half, q2, v2)
+        a2 = aba(model, data, config(q2), v2, u)
+        stage(q, dq, v2, a2, half, q3, v3)
+        a3 = aba(model, data, config(q3), v3, u)
+        stage(q, dq, v3, a3, h, q4, v4)
+        a4 = aba(model, data, config(q4), v4, u)
+        return finish(q, dq, v2, v3, v4, a1, a2, a3, a4, h, q_out, dq_out)
 
     return step
 

@@ -6,8 +6,10 @@ from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 from numpy.typing import NDArray
 
+from .. import kernels
 from ..errors import DimensionError, NonFiniteError, ParameterError
 from ..robot import Robot
 from .base import Controller, gain_vector
@@ -88,6 +90,15 @@ class AdaptiveSlidingMode(Controller):
         self.theta0 = self._initial_estimate(theta0, count)
         self._theta_hat = self.theta0.copy()
         self._eta = np.zeros(n)
+        # Buffers and constants of the compiled step (nasmc.kernels).
+        self._first_velocity, self._second_velocity = np.zeros(n), np.zeros(n)
+        self._ddq_r, self._tau = np.zeros(n), np.zeros(n)
+        self._adapted_columns = np.arange(count) if self._columns is None else np.asarray(self._columns)
+        self._switch_code = kernels.SWITCH_CODES[switching]
+        self._period = np.nan
+        self._gain = np.zeros(count)
+        self._model, self._data = robot.model, robot.model.createData()
+        self._configuration = robot.configuration_function()
 
     def _initial_estimate(self, theta0: npt.ArrayLike | None, count: int) -> NDArray[np.float64]:
         if theta0 is None:
@@ -149,12 +160,69 @@ class AdaptiveSlidingMode(Controller):
         ddq_d: NDArray[np.float64],
         period: float,
     ) -> NDArray[np.float64]:
-        """τ of Eq. 13 for this period, then the Euler step of θ̂̇ = Λ Yᵀ η."""
+        """τ of Eq. 13 for this period, then the Euler step of θ̂̇ = Λ Yᵀ η.
+
+        Uses the compiled kernels of :mod:`nasmc.kernels` when they are enabled, else
+        :meth:`step_plain`; both compute the same numbers.
+        """
+        if kernels.enabled():
+            try:
+                return self._step_compiled(q, dq, q_d, dq_d, ddq_d, period)
+            except kernels.ARGUMENT_ERRORS:
+                pass  # inputs that are not float64 arrays: the plain path converts them
+        return self.step_plain(q, dq, q_d, dq_d, ddq_d, period)
+
+    def _step_compiled(
+        self,
+        q: NDArray[np.float64],
+        dq: NDArray[np.float64],
+        q_d: NDArray[np.float64],
+        dq_d: NDArray[np.float64],
+        ddq_d: NDArray[np.float64],
+        period: float,
+    ) -> NDArray[np.float64]:
+        eta = self._eta
+        kernels.sliding_prepare(
+            q, dq, q_d, dq_d, ddq_d, self.sigma, self._first_velocity, self._second_velocity, self._ddq_r, eta
+        )
+        model, data = self._model, self._data
+        configuration = self._configuration(q)
+        first = pin.computeJointTorqueRegressor(model, data, configuration, self._first_velocity, self._ddq_r)
+        second = pin.computeJointTorqueRegressor(model, data, configuration, self._second_velocity, self._ddq_r)
+        if period != self._period:
+            self._period = period
+            self._gain = period * self.Lambda
+        kernels.sliding_finish(
+            first,
+            second,
+            self._adapted_columns,
+            self._theta_hat,
+            self.K1,
+            self.K2,
+            self._gain,
+            eta,
+            self._switch_code,
+            self.boundary or 1.0,
+            self._tau,
+        )
+        return self._tau
+
+    def step_plain(
+        self,
+        q: npt.ArrayLike,
+        dq: npt.ArrayLike,
+        q_d: npt.ArrayLike,
+        dq_d: npt.ArrayLike,
+        ddq_d: npt.ArrayLike,
+        period: float,
+    ) -> NDArray[np.float64]:
+        """:meth:`step` in plain NumPy, term by term as the paper writes it."""
+        q, dq, q_d, dq_d, ddq_d = (np.asarray(v, dtype=float) for v in (q, dq, q_d, dq_d, ddq_d))
         error = q_d - q
         error_rate = dq_d - dq
         sigma = self.sigma
         eta = error_rate + sigma * error  # Eq. 3
-        self._eta = eta
+        self._eta[:] = eta
         regressor = self.regressor(q, dq, dq_d + sigma * error, ddq_d + sigma * error_rate)  # Eq. 11
         tau = regressor @ self._theta_hat + self.K1 * eta + self.K2 * self._switch(eta)  # Eq. 13
         self._theta_hat += (period * self.Lambda) * (eta @ regressor)  # θ̂̇ = Λ Yᵀ η
