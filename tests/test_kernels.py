@@ -49,7 +49,8 @@ def test_other_arms_on_both_paths(name):
     reference = nasmc.Sinusoid(0.2, 1.0, offset=q0)
 
     def run():
-        controller = nasmc.AdaptiveSlidingMode(robot, 20.0, 0.5, 5.0, 0.5, theta0=robot.parameters)
+        stiffness = 20.0 * np.diag(robot.mass_matrix(q0))  # a closed-loop rate of about 20 1/s per joint
+        controller = nasmc.AdaptiveSlidingMode(robot, stiffness, 0.01, 5.0, 0.5, theta0=robot.parameters)
         return nasmc.simulate(robot, controller, reference, 0.3, 1000, substeps=2)
 
     compiled, plain = both_paths(run)

@@ -72,7 +72,7 @@ def test_constant_reference():
 
 
 def test_bad_references():
-    with pytest.raises(nasmc.DimensionError, match="angular_frequency"):
+    with pytest.raises(nasmc.DimensionError, match=r"amplitude must have shape \(3,\), got \(2,\)"):
         nasmc.Sinusoid([1.0, 2.0], [1.0, 2.0, 3.0])
     with pytest.raises(nasmc.NonFiniteError, match="amplitude"):
         nasmc.Sinusoid([np.nan], [1.0])

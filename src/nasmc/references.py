@@ -57,6 +57,9 @@ class Sinusoid(Reference):
     ) -> None:
         """Build the reference.
 
+        Each argument is a scalar (the same for every joint) or one value per joint; the number of
+        joints is the longest argument's length.
+
         Args:
             amplitude: Amplitude per joint [rad or m].
             angular_frequency: ω per joint [rad/s].
@@ -64,9 +67,15 @@ class Sinusoid(Reference):
             offset: Centre of the motion per joint [rad or m].
             decay: Exponential decay rate per joint [1/s]; 0 for none.
         """
-        amplitude = np.atleast_1d(_finite("amplitude", amplitude))
-        n = amplitude.shape[0]
-        self.amplitude = amplitude
+        values = {
+            "amplitude": amplitude,
+            "angular_frequency": angular_frequency,
+            "phase": phase,
+            "offset": offset,
+            "decay": decay,
+        }
+        n = max(np.size(value) for value in values.values())  # scalars apply to every joint
+        self.amplitude = _per_joint("amplitude", amplitude, n)
         self.angular_frequency = _per_joint("angular_frequency", angular_frequency, n)
         self.phase = _per_joint("phase", phase, n)
         self.offset = _per_joint("offset", offset, n)
