@@ -97,7 +97,29 @@ def _progress_bar(label: str) -> Callable[[float], None]:
     return show
 
 
+def _add_bench(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--duration", type=float, default=20.0, help="simulated time of the whole runs [s] (20)")
+    parser.add_argument("--repeat", type=int, default=3, help="repeats of each whole run; medians reported (3)")
+    parser.add_argument("--calls", type=int, default=20_000, help="controller calls per measurement (20000)")
+    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+
+
+def _run_bench(args: argparse.Namespace) -> int:
+    from . import bench
+
+    show = not args.json and sys.stderr.isatty()
+    report = bench.run_benchmarks(
+        duration=args.duration,
+        repeat=args.repeat,
+        calls=args.calls,
+        progress=(lambda label: print(f"measuring {label} ...", file=sys.stderr)) if show else None,
+    )
+    print(json.dumps(report) if args.json else bench.format_report(report))
+    return 0
+
+
 COMMANDS: dict[str, Command] = {
+    "bench": ("time the controller and the simulator against a NumPy port", _add_bench, _run_bench),
     "reproduce": ("run the paper's two-link study and compare with its Tables 2–4", _add_reproduce, _run_reproduce),
     "check-skew": ("check Property 1 (Ṁ − 2C skew-symmetric) numerically", _add_check_skew, _run_check_skew),
     "examples": ("list the example robots", _add_examples, _run_examples),
