@@ -189,3 +189,18 @@ def rk4_finish(
         finite = finite and np.isfinite(position) and np.isfinite(velocity)
         largest = max(largest, abs(velocity))
     return largest if finite else np.nan
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) every kernel now, outside any timed region."""
+    if not _enabled:
+        return
+    vector, matrix, columns = np.zeros(2), np.zeros((2, 3)), np.arange(3)
+    sliding_prepare(
+        vector, vector, vector, vector, vector, vector, vector.copy(), vector.copy(), vector.copy(), vector.copy()
+    )
+    sliding_finish(matrix, matrix, columns, np.zeros(3), vector, vector, np.zeros(3), vector, 0, 1.0, vector.copy())
+    rk4_stage(vector, vector, vector, vector, 0.1, vector.copy(), vector.copy())
+    rk4_finish(
+        vector, vector, vector, vector, vector, vector, vector, vector, vector, 0.1, vector.copy(), vector.copy()
+    )

@@ -94,6 +94,7 @@ def simulate(
     saturated = np.zeros(n, dtype=np.int64)
     changes = _plant_changes(robot, plant_changes, control_rate)
 
+    kernels.warm_up()  # compilation is not part of the controller's time
     controller.reset()
     estimate = controller.estimate
     # One extra row: the plant integrates from row k straight into row k + 1; the last row is the
