@@ -86,7 +86,7 @@ def torque_oscillation(
        envelope is its RMS. The maximum oscillation is the largest local frequency (Table 4,
        "maximum oscillation").
     3. The steady amplitude a_s is the largest envelope over the last ``steady`` seconds of the
-       run. The settling time is the end of the last window whose envelope exceeds
+       run (or its last fifth, if shorter). The settling time is the end of the last window whose envelope exceeds
        (1 + ``band``) · a_s: from then on the torque oscillates no more than it does at the end.
        Sliding-mode chattering never dies out, so settling is to the steady chattering level,
        not to zero.
@@ -117,7 +117,7 @@ def torque_oscillation(
     frequency = crossings / (2.0 * per_window * dt)
     envelope = np.sqrt(np.mean(blocks**2, axis=1))
     window_times = t[0] + (np.arange(count) + 0.5) * per_window * dt
-    tail = max(1, round(steady / (per_window * dt)))
+    tail = max(1, min(round(steady / (per_window * dt)), count // 5))
     steady_level = float(envelope[-tail:].max())
     outside = np.flatnonzero(envelope > (1.0 + band) * steady_level)
     settling = float(t[0] + (outside[-1] + 1) * per_window * dt) if outside.size else float(t[0])
