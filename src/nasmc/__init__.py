@@ -6,7 +6,15 @@ made to run on any URDF arm.
 
 from .base_parameters import BaseParameters, base_parameters
 from .catalog import examples
-from .controllers import AdaptiveSlidingMode, Controller
+from .controllers import (
+    CONTROLLERS,
+    AdaptiveSlidingMode,
+    ComputedTorque,
+    Controller,
+    PDGravity,
+    SlidingMode,
+    SlotineLi,
+)
 from .disturbances import Disturbance, FunctionDisturbance, GaussianVibration, PiecewiseConstant, Sum
 from .errors import (
     DimensionError,
@@ -25,14 +33,17 @@ from .result import Result
 from .robot import PARAMETER_NAMES, JointLimits, Robot
 from .simulator import simulate
 from .skew import SkewReport, check_skew_symmetry, mass_matrix_derivative
+from .uncertainty import point_mass_parameters, scaled_inertia, with_payload
 from .urdf import MissingMeshWarning
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "CONTROLLERS",
     "PARAMETER_NAMES",
     "AdaptiveSlidingMode",
     "BaseParameters",
+    "ComputedTorque",
     "ConstantReference",
     "Controller",
     "DimensionError",
@@ -45,6 +56,7 @@ __all__ = [
     "ModelError",
     "NasmcError",
     "NonFiniteError",
+    "PDGravity",
     "ParameterError",
     "PiecewiseConstant",
     "QuinticPath",
@@ -55,6 +67,8 @@ __all__ = [
     "SimulationError",
     "Sinusoid",
     "SkewReport",
+    "SlidingMode",
+    "SlotineLi",
     "Sum",
     "URDFError",
     "UnknownNameError",
@@ -65,6 +79,9 @@ __all__ = [
     "examples",
     "lyapunov_function",
     "mass_matrix_derivative",
+    "point_mass_parameters",
+    "scaled_inertia",
     "simulate",
     "torque_oscillation",
+    "with_payload",
 ]
