@@ -37,7 +37,7 @@ def write(tmp_path: Path, text: str) -> Path:
         (
             lambda s: s.replace('<mass value="0.5"/>', '<mass value="half"/>'),
             nasmc.URDFError,
-            "is not a list of numbers",
+            r"arm.urdf:\d+: <mass value=\"half\"> of link 'link1' is not a number; write a decimal number",
         ),
         (
             lambda s: s.replace('<child link="link2"/>', '<child link="link3"/>'),

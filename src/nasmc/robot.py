@@ -17,7 +17,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from .errors import DimensionError, ModelError, NonFiniteError, ParameterError, UnknownNameError
-from .urdf import load_urdf_model
+from .urdf import check_model, load_urdf_model
 
 #: Names of the ten standard inertial parameters of one body, in
 #: ``pinocchio.Inertia.toDynamicParameters`` order (moments about the joint frame).
@@ -123,7 +123,9 @@ class Robot:
             The robot.
 
         Raises:
-            URDFError: The file is missing, is not valid XML, or Pinocchio cannot read it.
+            URDFError: The file is missing, is not valid XML, is inconsistent (see
+                :func:`nasmc.urdf.check_urdf`), Pinocchio cannot read it, or the mass matrix at
+                q = 0 is singular (checked after locking: a massless joint may be locked).
             ModelError: The arm has a floating base, an unsupported joint or no degree of freedom.
             UnknownNameError: A locked joint does not exist.
         """
@@ -133,6 +135,7 @@ class Robot:
         model, visual_model, dirs = load_urdf_model(path, package_dirs)
         if locked_joints:
             model, visual_model = _lock_joints(model, visual_model, locked_joints)
+        check_model(model, path)
         model.gravity.linear = np.array([0.0, 0.0, -gravity])
         return cls(
             model,

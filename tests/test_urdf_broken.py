@@ -1,0 +1,655 @@
+"""Broken URDF files, one per row: each is refused with the file, the line, the element and the fix.
+
+Every row edits a valid file (the paper's two-link arm, or the prismatic test arm) in one place.
+The row names a substring of the edited file that sits on the line the message must point at
+(None where no line applies), and a pattern the message must match.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import nasmc
+import nasmc.urdf
+from conftest import DATA
+from nasmc.catalog import two_link_urdf
+
+TWO_LINK = two_link_urdf().read_text()
+PRISMATIC = (DATA / "prismatic_arm.urdf").read_text()
+
+LIMIT1 = '<limit lower="-3.14159265" upper="3.14159265" effort="20" velocity="20"/>'
+MASS1 = '<mass value="0.5"/>'
+ZERO_INERTIA = '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>'
+BASE_SPHERE = '<sphere radius="0.035"/>'
+# Principal moments (0.001, 0.001, 0.01) kg·m², turned 45° about x: the diagonal (0.001, 0.0055,
+# 0.0055) satisfies the triangle inequality, the principal moments do not.
+TURNED_ROD = '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.0055" iyz="0.0045" izz="0.0055"/>'
+
+
+def replace(old: str, new: str, seed: str = TWO_LINK, count: int = 1) -> Callable[[], str]:
+    """An edit of the seed file: the first ``count`` occurrences of ``old`` become ``new``."""
+
+    def edit() -> str:
+        assert old in seed, f"{old!r} is not in the seed file"
+        return seed.replace(old, new, count)
+
+    return edit
+
+
+def link1_inertia(inertia: str, mass: str = "0.5") -> Callable[[], str]:
+    """The two-link file with link1's mass and inertia replaced."""
+    return replace(f"{MASS1}\n      {ZERO_INERTIA}", f'<mass value="{mass}"/>\n      {inertia}')
+
+
+def without_inertial(text: str, link: str) -> str:
+    """The file with the <inertial> of one link removed."""
+    start = text.index("<inertial>", text.index(f'<link name="{link}">'))
+    end = text.index("</inertial>", start) + len("</inertial>")
+    return text[:start] + text[end:]
+
+
+@dataclass(frozen=True)
+class Broken:
+    """One broken file: how to make it, what is raised, and what the message says."""
+
+    name: str
+    edit: Callable[[], str]
+    match: str
+    line_of: str | None  # a substring of the broken file on the line the error points at
+    error: type[nasmc.NasmcError] = nasmc.URDFError
+
+
+CASES = [
+    # ------------------------------------------------------------ missing or wrong tags
+    Broken("empty file", lambda: "", r"not valid XML \(no element found\); correct the XML syntax", ""),
+    Broken(
+        "no <robot> root",
+        lambda: '<link name="base"/>\n',
+        r"the root element is <link>, expected <robot>; wrap the file in <robot",
+        '<link name="base"/>',
+    ),
+    Broken(
+        "<robot> without name",
+        replace('<robot name="two_link">', "<robot>"),
+        r"the <robot> has no name attribute; add one",
+        "<robot>",
+    ),
+    Broken(
+        "unsupported URDF version",
+        replace('<robot name="two_link">', '<robot name="two_link" version="2.0">'),
+        r'<robot version="2.0">: Pinocchio\'s URDF parser reads version 1.x only; write version="1.0"',
+        "<robot name",
+    ),
+    Broken(
+        "link without name",
+        replace('<link name="link2">', "<link>"),
+        r"a <link> has no name attribute; add one",
+        "<link>",
+    ),
+    Broken(
+        "joint without name",
+        replace('<joint name="joint2" type="revolute">', '<joint type="revolute">'),
+        r"a <joint> has no name attribute; add one",
+        '<joint type="revolute">',
+    ),
+    Broken(
+        "joint without type",
+        replace('<joint name="joint2" type="revolute">', '<joint name="joint2">'),
+        r"joint 'joint2' has no type; add type=\"...\" with one of revolute, continuous",
+        '<joint name="joint2">',
+    ),
+    Broken(
+        "joint without parent",
+        replace('<parent link="link1"/>', ""),
+        r"joint 'joint2' has no <parent link=...>; add <parent link=",
+        '<joint name="joint2"',
+    ),
+    Broken(
+        "joint without child",
+        replace('<child link="link2"/>', ""),
+        r"joint 'joint2' has no <child link=...>; add <child link=",
+        '<joint name="joint2"',
+    ),
+    Broken(
+        "parent without link attribute",
+        replace('<parent link="link1"/>', "<parent/>"),
+        r"joint 'joint2' has no <parent link=...>",
+        "<parent/>",
+    ),
+    Broken(
+        "<inertial> without <mass>",
+        replace(f"{MASS1}\n", ""),
+        r"the <inertial> of link 'link1' has no <mass>; add <mass value=\"...\"/> \[kg\], or remove the <inertial>",
+        "<inertial>",
+    ),
+    Broken(
+        "<mass> without value",
+        replace(MASS1, "<mass/>"),
+        r"<mass> of link 'link1' has no value attribute; add value=",
+        "<mass/>",
+    ),
+    Broken(
+        "<inertial> without <inertia>",
+        replace(ZERO_INERTIA, ""),
+        r"the <inertial> of link 'link1' has no <inertia>; add <inertia ixx=.*\(all zero for a point mass\)",
+        "<inertial>",
+    ),
+    Broken(
+        "<inertia> without ixx",
+        replace('<inertia ixx="0" ', "<inertia "),
+        r"<inertia> of link 'link1' has no ixx attribute; add ixx=",
+        '<inertia ixy="0"',
+    ),
+    Broken(
+        "revolute joint without <limit>",
+        replace(LIMIT1, ""),
+        r"joint 'joint1' is revolute but has no <limit>; add <limit lower=.* or use type=\"continuous\"",
+        '<joint name="joint1"',
+    ),
+    Broken(
+        "prismatic joint without <limit>",
+        replace('<limit lower="-0.1" upper="0.2" effort="100" velocity="0.5"/>', "", PRISMATIC),
+        r"joint 'slide' is prismatic but has no <limit>; add <limit",
+        '<joint name="slide"',
+    ),
+    Broken(
+        "<limit> without effort",
+        replace(LIMIT1, '<limit lower="-1" upper="1" velocity="20"/>'),
+        r"<limit> of joint 'joint1' has no effort attribute; add effort=",
+        '<limit lower="-1"',
+    ),
+    Broken(
+        "visual without <geometry>",
+        replace(f"<geometry>{BASE_SPHERE}</geometry>", ""),
+        r"a <visual> of link 'base' has no <geometry>; add one",
+        "<visual>",
+    ),
+    Broken(
+        "empty <geometry>",
+        replace(f"<geometry>{BASE_SPHERE}</geometry>", "<geometry></geometry>"),
+        r"the <geometry> of a <visual> of link 'base' is empty; give it one of <box>",
+        "<geometry></geometry>",
+    ),
+    Broken(
+        "sphere without radius",
+        replace(BASE_SPHERE, "<sphere/>"),
+        r"<sphere> of a <visual> of link 'base' has no radius attribute; add radius=",
+        "<sphere/>",
+    ),
+    Broken(
+        "mesh without filename",
+        replace(BASE_SPHERE, "<mesh/>"),
+        r"the <mesh> of a <visual> of link 'base' has no filename; add filename=",
+        "<mesh/>",
+    ),
+    Broken(
+        "shape Pinocchio does not read",
+        replace(BASE_SPHERE, '<capsule radius="0.03" length="0.1"/>'),
+        r"is a <capsule>, which Pinocchio's URDF parser does not read; use one of <box>, <cylinder>",
+        "<capsule",
+    ),
+    Broken(
+        "material without name",
+        replace('<material name="mass_blue"/>', '<material><color rgba="0 0 1 1"/></material>'),
+        r"a <material> of a <visual> of link 'link1' has no name; add one",
+        "<material><color",
+    ),
+    Broken(
+        "mimic without joint",
+        replace('<axis xyz="0 -1 0"/>', '<axis xyz="0 -1 0"/><mimic multiplier="2"/>'),
+        r"the <mimic> of joint 'joint1' names no joint; add joint=",
+        "<mimic",
+    ),
+    Broken(
+        "safety controller without k_velocity",
+        replace('<axis xyz="0 -1 0"/>', '<axis xyz="0 -1 0"/><safety_controller k_position="1"/>'),
+        r"<safety_controller> of joint 'joint1' has no k_velocity attribute",
+        "<safety_controller",
+    ),
+    # ------------------------------------------------------------ bad numbers
+    Broken(
+        "mass 'abc'",
+        replace(MASS1, '<mass value="abc"/>'),
+        r"<mass value=\"abc\"> of link 'link1' is not a number; write a decimal number such as 0.5",
+        '<mass value="abc"/>',
+    ),
+    Broken(
+        "mass 'nan'",
+        replace(MASS1, '<mass value="nan"/>'),
+        r"<mass value=\"nan\"> of link 'link1' is not finite; use a finite number",
+        '<mass value="nan"/>',
+    ),
+    Broken(
+        "inertia 'inf'",
+        replace('<inertia ixx="0"', '<inertia ixx="inf"'),
+        r"<inertia ixx=\"inf\"> of link 'link1' is not finite",
+        '<inertia ixx="inf"',
+    ),
+    Broken(
+        "number too large",
+        replace(MASS1, '<mass value="1e400"/>'),
+        r"<mass value=\"1e400\"> of link 'link1' is too large to be represented",
+        '<mass value="1e400"/>',
+    ),
+    Broken(
+        "number too small",
+        replace(MASS1, '<mass value="1e-400"/>'),
+        r"<mass value=\"1e-400\"> of link 'link1' is too small to be represented; write 0",
+        '<mass value="1e-400"/>',
+    ),
+    Broken(
+        "underscore in a number (Python reads it, Pinocchio drops the mass)",
+        replace(MASS1, '<mass value="0_5"/>'),
+        r"<mass value=\"0_5\"> of link 'link1' is not a number.*no units, commas or underscores",
+        '<mass value="0_5"/>',
+    ),
+    Broken(
+        "space after a number (Pinocchio drops the mass)",
+        replace(MASS1, '<mass value="0.5 "/>'),
+        r"<mass value=\"0.5 \"> of link 'link1' ends with white space.*; remove the spaces",
+        '<mass value="0.5 "/>',
+    ),
+    Broken(
+        "two numbers for one",
+        replace(MASS1, '<mass value="0.5 0.5"/>'),
+        r"<mass value=\"0.5 0.5\"> of link 'link1' holds 2 values, expected one number; give one number",
+        '<mass value="0.5 0.5"/>',
+    ),
+    Broken(
+        "origin with two numbers",
+        replace('<origin xyz="0.6 0 0" rpy="0 0 0"/>\n    <axis', '<origin xyz="0.6 0" rpy="0 0 0"/>\n    <axis'),
+        r"<origin xyz=\"0.6 0\"> of joint 'joint2' must hold 3 finite numbers, it holds 2",
+        '<origin xyz="0.6 0"',
+    ),
+    Broken(
+        "inertial origin with a word",
+        replace('<origin xyz="0.6 0 0" rpy="0 0 0"/>\n      <mass', '<origin xyz="0.6 0 zero"/>\n      <mass'),
+        r"<origin xyz=\"0.6 0 zero\"> of the <inertial> of link 'link1' is not a list of numbers",
+        '<origin xyz="0.6 0 zero"/>',
+    ),
+    Broken(
+        "axis with commas",
+        replace('<axis xyz="0 -1 0"/>', '<axis xyz="0,-1,0"/>'),
+        r"<axis xyz=\"0,-1,0\"> of joint 'joint1' is not a list of numbers; write a decimal number",
+        '<axis xyz="0,-1,0"/>',
+    ),
+    Broken(
+        "colour with three numbers",
+        replace('rgba="0.15 0.35 0.75 1.0"', 'rgba="0.15 0.35 0.75"'),
+        r"<color rgba=\"0.15 0.35 0.75\"> of material 'mass_blue' must hold 4 finite numbers, it holds 3",
+        'rgba="0.15 0.35 0.75"',
+    ),
+    Broken(
+        "colour out of range",
+        replace('rgba="0.15 0.35 0.75 1.0"', 'rgba="38 89 191 255"'),
+        r"material 'mass_blue': rgba=\"38 89 191 255\" is outside 0..1; write red, green, blue and alpha",
+        'rgba="38 89 191 255"',
+    ),
+    Broken(
+        "mesh scale with two numbers",
+        replace(BASE_SPHERE, '<mesh filename="base.stl" scale="1 1"/>'),
+        r"<mesh scale=\"1 1\"> of a <visual> of link 'base' must hold 3 finite numbers",
+        "<mesh filename",
+    ),
+    # ------------------------------------------------------------ physically impossible values
+    Broken(
+        "negative mass",
+        replace(MASS1, '<mass value="-0.5"/>'),
+        r"link 'link1' has a negative mass -0.5 \(<mass value=\"-0.5\">\); use a mass >= 0",
+        '<mass value="-0.5"/>',
+    ),
+    Broken(
+        "negative moment of inertia",
+        link1_inertia('<inertia ixx="-1" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>'),
+        r"the inertia of link 'link1' is not positive semi-definite: its principal moments are \(-1, 0, 0\) kg·m²",
+        '<inertia ixx="-1"',
+    ),
+    Broken(
+        "inertia with a negative principal moment hidden by products of inertia",
+        link1_inertia('<inertia ixx="0.01" ixy="0.02" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>'),
+        r"link 'link1' is not positive semi-definite: its principal moments are \(-0.01, 0.01, 0.03\)",
+        '<inertia ixx="0.01"',
+    ),
+    Broken(
+        "principal moments violating the triangle inequality",
+        link1_inertia('<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"/>'),
+        r"the principal moments of inertia of link 'link1' \(0.001, 0.001, 0.01 kg·m²\) violate the triangle "
+        r"inequality: 0.001 \+ 0.001 < 0.01, which no rigid body can have; correct ixx..izz",
+        '<inertia ixx="0.001"',
+    ),
+    Broken(
+        "triangle inequality violated in principal axes only",
+        link1_inertia(TURNED_ROD),
+        r"principal moments of inertia of link 'link1' \(0.001, 0.001, 0.01 kg·m²\) violate the triangle",
+        TURNED_ROD,
+    ),
+    Broken(
+        "the same tensor under a rotated inertial origin",
+        replace(
+            f'<origin xyz="0.6 0 0" rpy="0 0 0"/>\n      {MASS1}\n      {ZERO_INERTIA}',
+            f'<origin xyz="0.6 0 0" rpy="0.7 0.2 -1.1"/>\n      {MASS1}\n      {TURNED_ROD}',
+        ),
+        r"principal moments of inertia of link 'link1' \(0.001, 0.001, 0.01 kg·m²\) violate the triangle",
+        TURNED_ROD,
+    ),
+    Broken(
+        "massless moving link",
+        lambda: without_inertial(TWO_LINK, "link2"),
+        r"joint 'joint2' moves no mass at q = 0: the links it carries have no <inertial>.*; give the link after the "
+        r"joint an <inertial>",
+        None,
+    ),
+    Broken(
+        "point mass on the joint axis",
+        replace('<origin xyz="0.5 0 0" rpy="0 0 0"/>\n      <mass', '<origin xyz="0 0.3 0" rpy="0 0 0"/>\n      <mass'),
+        r"joint 'joint2' moves no mass at q = 0.*or their mass lies on the joint's axis",
+        None,
+    ),
+    Broken(
+        "two joints on one axis with nothing between them",
+        lambda: TWO_LINK.replace(
+            '<origin xyz="0.6 0 0" rpy="0 0 0"/>\n      <mass value="0.5"/>',
+            '<origin xyz="0 0 0" rpy="0 0 0"/>\n      <mass value="0"/>',
+        ).replace('<origin xyz="0.6 0 0" rpy="0 0 0"/>\n    <axis', '<origin xyz="0 0 0" rpy="0 0 0"/>\n    <axis'),
+        r"the mass matrix at q = 0 is singular \(smallest eigenvalue .*\): joints 'joint1', 'joint2' can move "
+        r"together without moving any mass",
+        None,
+    ),
+    # ------------------------------------------------------------ joints
+    Broken(
+        "unknown joint type",
+        replace('type="revolute"', 'type="ball"'),
+        r"joint 'joint1' has type 'ball'; use one of revolute, continuous, prismatic, fixed, floating, planar",
+        '<joint name="joint1"',
+    ),
+    Broken(
+        "floating joint",
+        replace('type="revolute"', 'type="floating"'),
+        r"joint 'joint1' is floating; nasmc controls fixed-base arms",
+        None,
+        nasmc.ModelError,
+    ),
+    Broken(
+        "planar joint",
+        replace('type="revolute"', 'type="planar"'),
+        r"joint 'joint1' is planar; nasmc controls fixed-base arms",
+        None,
+        nasmc.ModelError,
+    ),
+    Broken(
+        "revolute joint with lower > upper",
+        replace(LIMIT1, '<limit lower="1.5" upper="-1.5" effort="20" velocity="20"/>'),
+        r"joint 'joint1' has lower limit 1.5 > upper limit -1.5; swap them",
+        '<limit lower="1.5"',
+    ),
+    Broken(
+        "prismatic joint with lower > upper",
+        replace('lower="-0.1" upper="0.2"', 'lower="0.3" upper="0.2"', PRISMATIC),
+        r"joint 'slide' has lower limit 0.3 > upper limit 0.2",
+        'lower="0.3"',
+    ),
+    Broken(
+        "revolute joint with only a positive lower limit",
+        replace(LIMIT1, '<limit lower="0.5" effort="20" velocity="20"/>'),
+        r"joint 'joint1' has lower limit 0.5 > upper limit 0; swap them \(a missing lower or upper limit is 0\)",
+        '<limit lower="0.5"',
+    ),
+    Broken(
+        "negative effort limit",
+        replace('effort="20"', 'effort="-20"'),
+        r"<limit effort=\"-20\"> of joint 'joint1' is negative; the effort limit is a magnitude >= 0",
+        'effort="-20"',
+    ),
+    Broken(
+        "negative velocity limit",
+        replace('velocity="20"', 'velocity="-1"'),
+        r"<limit velocity=\"-1\"> of joint 'joint1' is negative",
+        'velocity="-1"',
+    ),
+    Broken(
+        "negative damping",
+        replace('<axis xyz="0 -1 0"/>', '<axis xyz="0 -1 0"/><dynamics damping="-0.1"/>'),
+        r"<dynamics damping=\"-0.1\"> of joint 'joint1' is negative; damping is >= 0",
+        "<dynamics",
+    ),
+    Broken(
+        "zero axis",
+        replace('<axis xyz="0 -1 0"/>', '<axis xyz="0 0 0"/>'),
+        r"the <axis xyz=\"0 0 0\"> of joint 'joint1' is \(nearly\) zero, so the joint moves nothing; give the "
+        r"direction of the joint axis as a unit vector",
+        '<axis xyz="0 0 0"/>',
+    ),
+    Broken(
+        "axis too short to normalise",
+        replace('<axis xyz="0 -1 0"/>', '<axis xyz="0 -1e-200 0"/>'),
+        r"is \(nearly\) zero",
+        '<axis xyz="0 -1e-200 0"/>',
+    ),
+    Broken(
+        "axis without xyz",
+        replace('<axis xyz="0 -1 0"/>', "<axis/>"),
+        r"<axis> of joint 'joint1' has no xyz attribute; add xyz=\"...\" with 3 numbers",
+        "<axis/>",
+    ),
+    # ------------------------------------------------------------ structure
+    Broken(
+        "child link not defined",
+        replace('<child link="link2"/>', '<child link="link3"/>'),
+        r"joint 'joint2' names child link 'link3', which is not defined; define <link name=\"link3\">",
+        '<child link="link3"/>',
+    ),
+    Broken(
+        "joint connecting a link to itself",
+        replace('<parent link="link1"/>', '<parent link="link2"/>'),
+        r"joint 'joint2' connects link 'link2' to itself; a joint joins two different links",
+        '<joint name="joint2"',
+    ),
+    Broken(
+        "loop between two links",
+        replace('<parent link="base"/>', '<parent link="link2"/>'),
+        r"the joints form a loop through link 'link1'; a URDF must be a tree",
+        "<robot name",
+    ),
+    Broken(
+        "loop through the base",
+        replace(
+            "</robot>",
+            '<joint name="joint3" type="fixed"><parent link="link2"/><child link="base"/></joint>\n</robot>',
+        ),
+        r"the joints form a loop: every link has a parent; a URDF must be a tree",
+        "<robot name",
+    ),
+    Broken(
+        "loop that is not through the base",
+        lambda: TWO_LINK.replace(
+            "</robot>",
+            '<link name="link3"/>\n<joint name="joint3" type="fixed"><parent link="link2"/><child link="link3"/>'
+            '</joint>\n<joint name="joint4" type="fixed"><parent link="link3"/><child link="link2"/></joint>\n</robot>',
+        ),
+        r"link 'link2' is the child of two joints; a URDF must be a tree \(no loops\)",
+        '<joint name="joint4"',
+    ),
+    Broken(
+        "a link without a joint",
+        replace("</robot>", '<link name="spare"/>\n</robot>'),
+        r"2 links have no parent \(base, spare\); a URDF must be one connected tree; connect every link",
+        "<robot name",
+    ),
+    Broken(
+        "duplicate link name",
+        replace('<link name="link2">', '<link name="link1">'),
+        r"link 'link1' is defined twice; rename one or remove the duplicate",
+        '<link name="link1">\n    <inertial>\n      <origin xyz="0.5',
+    ),
+    Broken(
+        "duplicate joint name",
+        replace('<joint name="joint2"', '<joint name="joint1"'),
+        r"joint 'joint1' is defined twice",
+        '<joint name="joint1" type="revolute">\n    <parent link="link1"/>',
+    ),
+    Broken(
+        "duplicate material name",
+        replace('<material name="mass_blue"><color', '<material name="link_grey"><color'),
+        r"material 'link_grey' is defined twice",
+        '<material name="link_grey"><color rgba="0.15',
+    ),
+    Broken(
+        "every joint fixed",
+        replace('type="revolute"', 'type="fixed"', count=2),
+        r"no degree of freedom: every joint is fixed \(or locked\); make a joint revolute, continuous or prismatic",
+        None,
+        nasmc.ModelError,
+    ),
+]
+
+
+def line_of(text: str, marker: str) -> int:
+    """The 1-based line of the first occurrence of a substring."""
+    assert text.count(marker) >= 1, f"{marker!r} is not in the broken file"
+    return text[: text.index(marker)].count("\n") + 1
+
+
+@pytest.mark.parametrize("case", CASES, ids=[case.name for case in CASES])
+def test_broken_urdf_is_refused_clearly(tmp_path: Path, case: Broken):
+    text = case.edit()
+    assert text not in (TWO_LINK, PRISMATIC)
+    path = tmp_path / "broken.urdf"
+    path.write_text(text)
+    with pytest.raises(case.error, match=case.match) as caught:
+        nasmc.Robot.from_urdf(path)
+    assert str(path) in str(caught.value), "the message names the file"
+    if isinstance(caught.value, nasmc.URDFError):
+        assert caught.value.path == str(path)
+        expected = None if case.line_of is None else line_of(text, case.line_of)
+        assert caught.value.line == expected
+        if expected is not None:
+            assert f"{path}:{expected}: " in str(caught.value)
+        assert "; " in str(caught.value), "the message ends with the fix"
+
+
+# ---------------------------------------------------------------- accepted on purpose
+
+
+def load_quietly(text: str, tmp_path: Path, **options) -> nasmc.Robot:
+    path = tmp_path / "arm.urdf"
+    path.write_text(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no warning either
+        return nasmc.Robot.from_urdf(path, **options)
+
+
+def assert_positive_definite(robot: nasmc.Robot) -> None:
+    mass = robot.mass_matrix(np.zeros(robot.ndof))
+    np.testing.assert_array_equal(mass, mass.T)
+    assert np.linalg.eigvalsh(mass).min() > 0
+
+
+@pytest.mark.parametrize(
+    "edit",
+    [
+        # Zero mass with a non-zero inertia: the limit of a light, large body; Pinocchio accepts it.
+        link1_inertia('<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>', mass="0"),
+        # A valid tensor with products of inertia, under a rotated inertial origin.
+        replace(
+            f'<origin xyz="0.6 0 0" rpy="0 0 0"/>\n      {MASS1}\n      {ZERO_INERTIA}',
+            f'<origin xyz="0.6 0 0" rpy="0.7 0.2 -1.1"/>\n      {MASS1}\n      '
+            '<inertia ixx="0.004" ixy="0" ixz="0" iyy="0.0045" iyz="0.0015" izz="0.0045"/>',
+        ),
+        # A thin rod: the largest principal moment equals the sum of the other two.
+        link1_inertia('<inertia ixx="0" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.03"/>'),
+        # A massless tool frame on a fixed joint, without <inertial>, and a massless base.
+        replace(
+            "</robot>",
+            '<link name="tool"/>\n<joint name="tool_joint" type="fixed"><parent link="link2"/>'
+            '<child link="tool"/><origin xyz="0.5 0 0"/></joint>\n</robot>',
+        ),
+        # Leading spaces and odd but valid number spellings that Pinocchio reads the same way.
+        replace(MASS1, '<mass value=" +5.0E-1"/>'),
+        # A joint axis that is not a unit vector: Pinocchio normalises it.
+        replace('<axis xyz="0 -1 0"/>', '<axis xyz="0 -2 0"/>'),
+        # An impossible inertia on a link bolted to the fixed base does not enter the dynamics.
+        replace(
+            "<visual>\n      <geometry><sphere",
+            '<inertial><mass value="1"/><inertia ixx="-1" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>\n'
+            "    <visual>\n      <geometry><sphere",
+        ),
+        # A revolute joint whose range is a single point, and a continuous joint with lower > upper
+        # (Pinocchio ignores the position limits of continuous joints).
+        replace(LIMIT1, '<limit lower="0" upper="0" effort="20" velocity="20"/>'),
+        lambda: TWO_LINK.replace('type="revolute"', 'type="continuous"', 1).replace(
+            LIMIT1, '<limit lower="1" upper="-1" effort="20" velocity="20"/>', 1
+        ),
+    ],
+    ids=[
+        "zero mass, non-zero inertia",
+        "rotated valid inertia",
+        "thin rod",
+        "massless links",
+        "number spellings",
+        "axis not unit",
+        "bad inertia on a base link",
+        "point range",
+        "continuous with lower > upper",
+    ],
+)
+def test_unusual_but_valid_urdfs_load(tmp_path: Path, edit: Callable[[], str]):
+    robot = load_quietly(edit(), tmp_path)
+    assert robot.ndof == 2
+    assert_positive_definite(robot)
+
+
+def test_a_massless_joint_can_be_locked(tmp_path: Path):
+    # joint2 carries nothing: the file is refused as is, and usable with that joint locked.
+    text = TWO_LINK.replace(
+        '<origin xyz="0.5 0 0" rpy="0 0 0"/>\n      <mass value="0.4"/>',
+        '<origin xyz="0.5 0 0"/>\n      <mass value="0"/>',
+    )
+    path = tmp_path / "arm.urdf"
+    path.write_text(text)
+    with pytest.raises(nasmc.URDFError, match="joint 'joint2' moves no mass"):
+        nasmc.Robot.from_urdf(path)
+    robot = load_quietly(text, tmp_path, locked_joints=["joint2"])
+    assert robot.joint_names == ["joint1"]
+    assert robot.mass_matrix([0.0])[0, 0] == pytest.approx(0.5 * 0.6**2)
+
+
+# ---------------------------------------------------------------- missing meshes
+
+
+@pytest.mark.parametrize(
+    "filename",
+    ["/nonexistent/folder/base.stl", "meshes/not_here.stl", "package://no_such_package/meshes/base.stl"],
+    ids=["absolute path", "relative path", "unresolvable package"],
+)
+def test_missing_mesh_warns_and_keeps_the_dynamics(tmp_path: Path, filename: str):
+    text = TWO_LINK.replace(BASE_SPHERE, f'<mesh filename="{filename}"/>', 1)
+    path = tmp_path / "arm.urdf"
+    path.write_text(text)
+    with pytest.warns(nasmc.MissingMeshWarning, match=r"visual geometry not loaded .*; the robot has no visuals"):
+        robot = nasmc.Robot.from_urdf(path)
+    assert robot.visual_model is None
+    reference = nasmc.Robot.example("two_link")
+    np.testing.assert_allclose(robot.mass_matrix([0.3, -0.4]), reference.mass_matrix([0.3, -0.4]), atol=1e-12)
+
+
+# ---------------------------------------------------------------- the parser's own log
+
+
+def test_what_the_checks_miss_is_refused_with_the_parsers_words(tmp_path: Path, monkeypatch):
+    """Without the checks, the parser's logged errors still reach the message."""
+    monkeypatch.setattr(nasmc.urdf, "check_urdf", lambda path: None)
+    path = tmp_path / "arm.urdf"
+    # Pinocchio drops this inertial (and link1's mass) with one line on standard error.
+    path.write_text(TWO_LINK.replace(MASS1, '<mass value="0_5"/>', 1))
+    with pytest.raises(nasmc.URDFError, match=r"parser skipped part of the file \(.*mass \[0_5\] is not a float"):
+        nasmc.Robot.from_urdf(path)
+    # And refuses this file, saying little but what it logs.
+    path.write_text(TWO_LINK.replace('effort="20" ', "", 1))
+    with pytest.raises(nasmc.URDFError, match=r"Pinocchio cannot read it \(joint \[joint1\]: limit has no effort"):
+        nasmc.Robot.from_urdf(path)
