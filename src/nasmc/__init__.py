@@ -31,7 +31,8 @@ from .metrics import Metrics, compute_metrics, lyapunov_function, torque_oscilla
 from .references import ConstantReference, QuinticPath, Reference, Sinusoid
 from .result import Result
 from .robot import PARAMETER_NAMES, JointLimits, Robot
-from .simulator import simulate
+from .sensing import Sensor
+from .simulator import JointLimitWarning, simulate
 from .skew import SkewReport, check_skew_symmetry, mass_matrix_derivative
 from .uncertainty import point_mass_parameters, scaled_inertia, with_payload
 from .urdf import MissingMeshWarning
@@ -50,6 +51,7 @@ __all__ = [
     "Disturbance",
     "FunctionDisturbance",
     "GaussianVibration",
+    "JointLimitWarning",
     "JointLimits",
     "Metrics",
     "MissingMeshWarning",
@@ -64,6 +66,7 @@ __all__ = [
     "Result",
     "ResultFileError",
     "Robot",
+    "Sensor",
     "SimulationError",
     "Sinusoid",
     "SkewReport",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -18,6 +19,7 @@ from .errors import DimensionError, ParameterError, SimulationError
 from .references import Reference
 from .result import Result
 from .robot import Robot, as_array
+from .sensing import Sensor
 
 
 def simulate(
@@ -33,6 +35,8 @@ def simulate(
     substeps: int = 1,
     torque_limit: npt.ArrayLike | None = None,
     plant_changes: Sequence[tuple[float, Robot]] = (),
+    sensor: Sensor | None = None,
+    strict: bool = False,
     velocity_bound: float | None = None,
     progress: Callable[[float], None] | None = None,
     meta: dict[str, Any] | None = None,
@@ -62,6 +66,9 @@ def simulate(
         plant_changes: (time [s], robot) pairs: from each time on, the plant's dynamics are those
             of that robot (same joints), e.g. a payload attached mid-run
             (:func:`nasmc.uncertainty.with_payload`). The state carries over.
+        sensor: Measurement faults (noise, quantisation, delay) between the plant and the
+            controller; None for a perfect measurement. The result records the true state.
+        strict: Raise instead of warning when q0 is outside the joint limits.
         velocity_bound: A speed [rad/s] beyond which the run is declared diverged; default
             100 × the URDF velocity limit, or 1000 rad/s where none is given.
         progress: Called with the completed fraction (0 to 1) about a hundred times per run.
@@ -103,6 +110,8 @@ def simulate(
     dq_log = np.empty((steps + 1, n))
     q_log[0] = q_des[0] if q0 is None else as_array("q0", q0, (n,))
     dq_log[0] = 0.0 if dq0 is None else as_array("dq0", dq0, (n,))
+    _check_start(robot, q_log[0], strict)
+    measure = _measurement(sensor, steps, n, q_log, dq_log)
     tau_log = np.empty((steps, n))
     eta_log = np.empty((steps, n)) if controller.sliding_variable is not None else None
     theta_log = np.empty((steps, estimate.shape[0])) if estimate is not None else None
@@ -115,10 +124,11 @@ def simulate(
     wall_start = clock()
     for k in range(steps):
         q, dq = q_log[k], dq_log[k]
+        measured_q, measured_dq = (q, dq) if measure is None else measure(k)
         if theta_log is not None:
             theta_log[k] = controller.estimate
         start = clock()
-        tau = controller.step(q, dq, q_des[k], dq_des[k], ddq_des[k], period)
+        tau = controller.step(measured_q, measured_dq, q_des[k], dq_des[k], ddq_des[k], period)
         call_seconds[k] = clock() - start
         if limit is not None:
             saturated += np.abs(tau) > limit
@@ -173,6 +183,8 @@ def simulate(
             "active_steps": saturated.tolist(),
             "active_fraction": (saturated / steps).tolist(),
         }
+    if sensor is not None:
+        info["sensor"] = sensor.settings()
     if plant_changes:
         info["plant_changes"] = [
             {"time": float(time_), "parameters": other.parameters.tolist()} for time_, other in plant_changes
@@ -279,6 +291,45 @@ def _check_inputs(robot: Robot, controller: Controller, reference: Reference, di
             raise ParameterError("disturbance", type(disturbance).__name__, "pass a nasmc Disturbance or None")
         if disturbance.ndof != n:
             raise DimensionError("disturbance", (n,), (disturbance.ndof,), f"one torque per joint of {robot.name}")
+
+
+def _check_start(robot: Robot, q0: NDArray[np.float64], strict: bool) -> None:
+    limits = robot.limits
+    outside = [
+        f"{name} = {value:.4g} not in [{low:.4g}, {high:.4g}]"
+        for name, value, low, high in zip(robot.joint_names, q0, limits.lower, limits.upper, strict=True)
+        if not low <= value <= high
+    ]
+    if not outside:
+        return
+    message = f"the initial position is outside the joint limits of {robot.name}: {'; '.join(outside)}"
+    if strict:
+        raise ParameterError("q0", q0.tolist(), message + "; start inside the limits")
+    warnings.warn(message + " (pass strict=True to refuse it)", JointLimitWarning, stacklevel=3)
+
+
+class JointLimitWarning(UserWarning):
+    """The initial state is outside the URDF's joint limits."""
+
+
+def _measurement(
+    sensor: Sensor | None, steps: int, n: int, q_log: NDArray[np.float64], dq_log: NDArray[np.float64]
+) -> Callable[[int], tuple[NDArray[np.float64], NDArray[np.float64]]] | None:
+    """The controller's view of step k, or None for a perfect sensor."""
+    if sensor is None:
+        return None
+    position_noise, velocity_noise = sensor.noise(steps, n)
+    resolution = sensor.resolution(n)
+    delay = int(sensor.delay_steps)
+
+    def measure(k: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        sample = max(k - delay, 0)
+        q = q_log[sample] + position_noise[sample]
+        if resolution is not None:
+            q = np.round(q / resolution) * resolution
+        return q, dq_log[sample] + velocity_noise[sample]
+
+    return measure
 
 
 def _torque_limit(robot: Robot, limit: npt.ArrayLike | str | None) -> NDArray[np.float64] | None:
