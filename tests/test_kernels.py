@@ -8,6 +8,7 @@ import pytest
 import nasmc
 from conftest import load
 from nasmc import kernels, paper
+from nasmc.bench import middle_pose
 
 pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba is not installed")
 
@@ -45,7 +46,7 @@ def test_switching_and_base_parameters_on_both_paths(switching, boundary, parame
 @pytest.mark.parametrize("name", ["panda", "continuous_arm"])
 def test_other_arms_on_both_paths(name):
     robot = load(name)
-    q0 = np.zeros(robot.ndof) + 0.1
+    q0 = middle_pose(robot)
     reference = nasmc.Sinusoid(0.2, 1.0, offset=q0)
 
     def run():
