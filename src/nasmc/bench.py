@@ -59,8 +59,8 @@ def arm_controller(robot: Robot) -> AdaptiveSlidingMode:
 def middle_pose(robot: Robot) -> np.ndarray:
     """The middle of the joint ranges [rad] (zero where a joint is unbounded)."""
     limits = robot.limits
-    middle = 0.5 * (limits.lower + limits.upper)
-    return np.where(np.isfinite(middle), middle, 0.0)
+    bounded = np.isfinite(limits.lower) & np.isfinite(limits.upper)
+    return np.where(bounded, 0.5 * (np.where(bounded, limits.lower, 0.0) + np.where(bounded, limits.upper, 0.0)), 0.0)
 
 
 def arm_reference(robot: Robot) -> Sinusoid:
