@@ -10,10 +10,14 @@ import json
 import sys
 import warnings
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 from .catalog import EXAMPLES, examples, resolve_robot
 from .errors import NasmcError
 from .skew import check_skew_symmetry
+
+if TYPE_CHECKING:
+    from .scenarios import Scenario
 
 #: Each command module registers itself here: name -> (help, add_arguments, run).
 Command = tuple[str, Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]
@@ -97,6 +101,87 @@ def _progress_bar(label: str) -> Callable[[float], None]:
     return show
 
 
+def _add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--robot", required=True, help=f"an example name ({', '.join(examples())}) or a URDF path")
+    parser.add_argument(
+        "--scenario",
+        default="uncertain",
+        help="uncertain (mass error, payload, vibration; default) or nominal (exact model, no disturbance)",
+    )
+    parser.add_argument("--derived", action="store_true", help="derive the defaults from the robot, ignoring a preset")
+    parser.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: the scenario's)")
+    parser.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: the scenario's)")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
+
+
+def _scenario(args: argparse.Namespace) -> Scenario:
+    from .scenarios import scenario
+
+    robot = resolve_robot(args.robot)
+    return scenario(robot, kind=args.scenario, derived=args.derived, duration=args.duration, control_rate=args.rate)
+
+
+#: The names of nasmc.controllers.CONTROLLERS, without importing the laws to build the parser.
+CONTROLLER_NAMES = ("pd_gravity", "computed_torque", "sliding_mode", "slotine_li", "adaptive_sliding_mode")
+
+
+def _add_run(parser: argparse.ArgumentParser) -> None:
+    _add_scenario_arguments(parser)
+    parser.add_argument("--controller", required=True, help=f"one of {', '.join(CONTROLLER_NAMES)}")
+    parser.add_argument("--out", default=None, help="folder for result.npz and figures (default run_ROBOT_CONTROLLER)")
+    parser.add_argument("--force", action="store_true", help="overwrite the files of an earlier run in --out")
+
+
+def _run_run(args: argparse.Namespace) -> int:
+    from .compare import check_run_outputs, format_metrics, run_and_save
+
+    chosen = _scenario(args)
+    out = args.out or f"run_{chosen.model.name}_{args.controller}"
+    check_run_outputs(chosen, args.controller, out, args.force)  # fails before anything runs
+    show = not args.json and sys.stderr.isatty()
+    if not args.json:
+        print(chosen.describe(), end="\n\n")
+    progress = _progress_bar(f"simulating {args.controller}") if show else None
+    result, files = run_and_save(chosen, args.controller, out, force=args.force, progress=progress)
+    if args.json:
+        report = {
+            "robot": chosen.model.name,
+            "controller": args.controller,
+            "scenario": chosen.name,
+            "metrics": result.metrics().to_dict(),
+            "saturation": result.meta.get("saturation"),
+            "files": [str(path) for path in files],
+        }
+        print(json.dumps(report))
+        return 0
+    print(format_metrics(result))
+    print("\nFiles:")
+    for path in files:
+        print(f"  {path}")
+    return 0
+
+
+def _add_compare(parser: argparse.ArgumentParser) -> None:
+    _add_scenario_arguments(parser)
+
+
+def _run_compare(args: argparse.Namespace) -> int:
+    from .compare import compare
+
+    chosen = _scenario(args)
+    show = not args.json and sys.stderr.isatty()
+    if not args.json:
+        print(chosen.describe(), end="\n\n")
+    bars: dict[str, Callable[[float], None]] = {}
+
+    def progress(name: str, fraction: float) -> None:
+        bars.setdefault(name, _progress_bar(f"simulating {name:22s}"))(fraction)
+
+    comparison = compare(chosen, progress=progress if show else None)
+    print(comparison.to_json() if args.json else comparison.format_table())
+    return 0
+
+
 def _add_bench(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, default=20.0, help="simulated time of the whole runs [s] (20)")
     parser.add_argument("--repeat", type=int, default=3, help="repeats of each whole run; medians reported (3)")
@@ -123,6 +208,8 @@ COMMANDS: dict[str, Command] = {
     "reproduce": ("run the paper's two-link study and compare with its Tables 2–4", _add_reproduce, _run_reproduce),
     "check-skew": ("check Property 1 (Ṁ − 2C skew-symmetric) numerically", _add_check_skew, _run_check_skew),
     "examples": ("list the example robots", _add_examples, _run_examples),
+    "run": ("run one controller on a robot's scenario; save its result and figures", _add_run, _run_run),
+    "compare": ("run every controller on the same scenario and tabulate them", _add_compare, _run_compare),
 }
 
 

@@ -369,6 +369,18 @@ def run_files(out: str | Path, estimates: bool) -> dict[str, Path]:
     return {key: folder / name for key, name in RUN_FILES.items() if key != "estimate" or estimates}
 
 
+def check_run_outputs(scenario: Scenario, name: str, out: str | Path, force: bool = False) -> dict[str, Path]:
+    """The files :func:`run_and_save` would write for this controller, refused if they exist.
+
+    Raises:
+        UnknownNameError: The scenario has no gains for ``name``.
+        OutputExistsError: Some exist and ``force`` is false.
+    """
+    targets = run_files(out, scenario.controller(name).estimate is not None)
+    check_writable(list(targets.values()), force)
+    return targets
+
+
 def run_and_save(
     scenario: Scenario,
     name: str,
@@ -393,11 +405,7 @@ def run_and_save(
             the run).
         SimulationError: The run diverged.
     """
-    targets: dict[str, Path] = {}
-    if out is not None:
-        estimates = scenario.controller(name).estimate is not None
-        targets = run_files(out, estimates)
-        check_writable(list(targets.values()), force)
+    targets = {} if out is None else check_run_outputs(scenario, name, out, force)
     result = run_controller(scenario, name, progress)
     if not targets:
         return result, []

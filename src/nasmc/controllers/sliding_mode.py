@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
@@ -93,7 +94,9 @@ class SlidingMode(Controller):
         dq_r = dq_d + self.sigma * error
         ddq_r = ddq_d + self.sigma * error_rate
         robot = self.robot
-        model_torque = robot.inverse_dynamics(q, dq, ddq_r) + robot.coriolis_matrix(q, dq) @ (dq_r - dq)  # Eq. 11
+        configuration = robot._config(q)
+        model_torque = pin.rnea(robot.model, robot.data, configuration, dq, ddq_r).copy()  # M̂ q̈_r + Ĉ q̇ + ĝ
+        model_torque += pin.computeCoriolisMatrix(robot.model, robot.data, configuration, dq) @ (dq_r - dq)  # Eq. 11
         return model_torque + self.K1 * eta + self.K2 * self._switch(eta)
 
     def settings(self) -> dict[str, object]:
