@@ -127,3 +127,11 @@ class OutputExistsError(NasmcError):
         self.paths = list(paths)
         shown = ", ".join(self.paths[:3]) + (" ..." if len(self.paths) > 3 else "")
         super().__init__(f"{shown} already exist(s); choose another --out folder or pass --force to overwrite")
+
+
+class RobotNotFoundError(NasmcError):
+    """The robot a saved result was recorded on cannot be found or does not match it."""
+
+
+class AnimationError(NasmcError):
+    """An animation could not be made (meshcat's server failed or answered unexpectedly)."""

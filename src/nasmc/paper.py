@@ -159,6 +159,7 @@ FILES = {
     "torques": "fig3_torques.png",
     "tracking": "fig4_tracking.png",
     "errors": "fig5_errors.png",
+    "animation": "animation.html",
 }
 
 
@@ -211,6 +212,7 @@ def reproduce(
         }
         for key, figure in figures.items():
             plotting.save_figure(figure, targets[key])
+        result.animate(targets["animation"], force=force)
         written = [str(targets[key]) for key in FILES]
     return {
         "metrics": metrics.to_dict(),

@@ -99,6 +99,16 @@ class Result:
 
         return plotting.plot(self, kind, **options)
 
+    def animate(self, path: str | Path, **options: Any) -> Path:
+        """Write this run as one self-contained HTML 3D animation; see :func:`nasmc.animation.animate`.
+
+        Returns:
+            The path written.
+        """
+        from .animation import animate
+
+        return animate(self, path, **options)
+
     # ------------------------------------------------------------------ files
     def save(self, path: str | Path) -> Path:
         """Save to a compressed ``.npz`` file, atomically (a temporary name, then renamed).
