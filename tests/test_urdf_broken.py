@@ -341,8 +341,8 @@ CASES = [
     Broken(
         "massless moving link",
         lambda: without_inertial(TWO_LINK, "link2"),
-        r"joint 'joint2' moves no mass at q = 0: the links it carries have no <inertial>.*; give the link after the "
-        r"joint an <inertial>",
+        r"joint 'joint2' moves no mass at q = 0 \(diagonal of the mass matrix 0, largest 0.18\): the links carried "
+        r"have no <inertial>.*; give the link after the joint an <inertial>",
         None,
     ),
     Broken(
@@ -357,8 +357,30 @@ CASES = [
             '<origin xyz="0.6 0 0" rpy="0 0 0"/>\n      <mass value="0.5"/>',
             '<origin xyz="0 0 0" rpy="0 0 0"/>\n      <mass value="0"/>',
         ).replace('<origin xyz="0.6 0 0" rpy="0 0 0"/>\n    <axis', '<origin xyz="0 0 0" rpy="0 0 0"/>\n    <axis'),
-        r"the mass matrix at q = 0 is singular \(smallest eigenvalue .*\): joints 'joint1', 'joint2' can move "
-        r"together without moving any mass",
+        r"the mass matrix at q = 0 is singular or nearly so \(smallest eigenvalue .*\): joints 'joint1', 'joint2' "
+        r"can move together without moving any mass",
+        None,
+    ),
+    Broken(
+        "negligible mass",
+        replace('<mass value="0.4"/>', '<mass value="1e-300"/>'),
+        r"joint 'joint2' moves no mass at q = 0 \(diagonal of the mass matrix \S+, largest 0.18\).*negligible",
+        None,
+    ),
+    Broken(
+        "lengths too large for floating point",
+        replace(
+            '<origin xyz="0.5 0 0" rpy="0 0 0"/>\n      <mass', '<origin xyz="1e160 0 0" rpy="0 0 0"/>\n      <mass'
+        ),
+        r"the mass matrix at q = 0 is not finite: masses, inertias or lengths are too large; check the <mass>",
+        None,
+    ),
+    Broken(
+        "lengths many orders of magnitude apart",
+        replace(
+            '<origin xyz="0.5 0 0" rpy="0 0 0"/>\n      <mass', '<origin xyz="1e100 0 0" rpy="0 0 0"/>\n      <mass'
+        ),
+        r"singular or nearly so .* differ by too many orders of magnitude; .* or correct the values",
         None,
     ),
     # ------------------------------------------------------------ joints

@@ -181,13 +181,15 @@ def check_model(model: pin.Model, path: str | Path) -> None:
         )
     diagonal = np.diag(mass)
     scale = float(diagonal.max())
-    empty = [names[k] for k in range(model.nv) if not diagonal[k] > SINGULAR_TOLERANCE * scale]
+    empty = [k for k in range(model.nv) if not diagonal[k] > SINGULAR_TOLERANCE * scale]
     if empty:
-        joints = ", ".join(repr(name) for name in empty)
+        joints = ", ".join(repr(names[k]) for k in empty)
         raise URDFError(
             path,
-            f"joint {joints} moves no mass at q = 0: the links it carries have no <inertial>, zero mass "
-            "and inertia, or their mass lies on the joint's axis, so the mass matrix is singular",
+            f"{'joints' if len(empty) > 1 else 'joint'} {joints} {'move' if len(empty) > 1 else 'moves'} no mass "
+            f"at q = 0 (diagonal of the mass matrix {diagonal[empty[0]]:.3g}, largest {scale:.3g}): the links "
+            "carried have no <inertial>, zero or negligible mass and inertia, or their mass lies on the joint's "
+            "axis, so the mass matrix is singular",
             fix="give the link after the joint an <inertial> with a mass and an inertia, or make the joint fixed",
         )
     values, vectors = np.linalg.eigh(mass)
@@ -196,9 +198,11 @@ def check_model(model: pin.Model, path: str | Path) -> None:
         involved = [names[k] for k in range(model.nv) if direction[k] > 0.1 * direction.max()]
         raise URDFError(
             path,
-            f"the mass matrix at q = 0 is singular (smallest eigenvalue {values[0]:.3g}, largest {values[-1]:.3g}): "
-            f"joints {', '.join(repr(name) for name in involved)} can move together without moving any mass",
-            fix="give the links between these joints an <inertial> with a mass and an inertia, or fix one joint",
+            f"the mass matrix at q = 0 is singular or nearly so (smallest eigenvalue {values[0]:.3g}, largest "
+            f"{values[-1]:.3g}): joints {', '.join(repr(name) for name in involved)} can move together without "
+            "moving any mass, or the masses, inertias and lengths differ by too many orders of magnitude",
+            fix="give the links between these joints an <inertial> with a mass and an inertia, or correct the "
+            "values (units are kg, kg·m² and m)",
         )
 
 
@@ -266,6 +270,12 @@ class _Document:
         materials: set[str] = set()
         for material in root.findall("material"):
             name = self.material(material, "robot")
+            if material.find("color") is None and material.find("texture") is None:
+                raise self.error(
+                    material,
+                    f"material {name!r} has neither a <color> nor a <texture>",
+                    fix='add <color rgba="red green blue alpha"/> with numbers from 0 to 1',
+                )
             if name in materials:
                 raise self.error(
                     material, f"material {name!r} is defined twice", fix="rename one or remove the duplicate"
