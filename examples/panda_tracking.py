@@ -3,14 +3,14 @@
 The scenario (nasmc.scenarios.panda_scenario):
 
 - reference: every joint swings around Franka's "ready" pose, inside the joint and velocity
-  limits, with joint 2 kept below −0.45 rad so that joints 1 and 3 never line up (there the mass
+  limits, with joint 2 kept below −0.5 rad so that joints 1 and 3 never line up (there the mass
   matrix couples them so strongly that no diagonal gain decouples them);
 - plant: every link 20 % heavier than the URDF model (fingers locked), and a 1 kg payload at the
-  hand's TCP from 30 % to 70 % of the run; vibration torques of 0.5 % of the effort limits;
-  torques saturate at the URDF's effort limits (87 / 12 N·m);
+  hand's TCP from 30 % to 70 % of the run; vibration torques of 2 % of each joint's peak ideal
+  torque; torques saturate at the URDF's effort limits (87 / 12 N·m);
 - control at 1 kHz. The gains are those of a critically damped loop designed for a closed-loop
   bandwidth of rate / 100 = 10 Hz, scaled per joint by the diagonal of the mass matrix; the
-  Panda's mass matrix couples its joints (the fastest mode of diagonal gains is κ ≈ 6 times the
+  Panda's mass matrix couples its joints (the fastest mode of diagonal gains is κ ≈ 7 times the
   designed one), so the bandwidth is lowered until that mode stays below half the control rate
   (printed below). Every controller gets the same linear feedback, so the table shows what the
   model, the adaptation and the switching term add.

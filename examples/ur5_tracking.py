@@ -4,8 +4,8 @@ The scenario (nasmc.scenarios.ur5_scenario):
 
 - reference: every joint swings around an elbow-up pose, inside the joint and velocity limits;
 - plant: every link 20 % heavier than the URDF model, and a 2 kg payload 5 cm beyond the tool
-  flange from 30 % to 70 % of the run; vibration torques of 0.5 % of the effort limits; torques
-  saturate at the URDF's effort limits (150 / 28 N·m);
+  flange from 30 % to 70 % of the run; vibration torques of 2 % of each joint's peak ideal
+  torque; torques saturate at the URDF's effort limits (150 / 28 N·m);
 - control at 1 kHz. The gains are those of a critically damped loop with a closed-loop bandwidth
   of rate / 100 = 10 Hz (some hundred samples per closed-loop period, so the digital loop
   behaves like its continuous design), scaled per joint by the diagonal of the mass matrix and

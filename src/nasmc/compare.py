@@ -65,7 +65,7 @@ FIELDS = (
 )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ComparisonRow:
     """The measurements of one controller on a scenario; per-joint arrays have shape (ndof,).
 
@@ -129,7 +129,7 @@ class ComparisonRow:
         return values
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Comparison:
     """Every controller's row on one scenario.
 
@@ -177,7 +177,6 @@ def run_controller(scenario: Scenario, name: str, progress: Callable[[float], No
         scenario.duration,
         scenario.control_rate,
         scenario.disturbance,
-        dq0=None if scenario.dq0 is None else np.asarray(scenario.dq0),
         torque_limit=scenario.torque_limit,
         plant_changes=scenario.plant_changes,
         progress=progress,

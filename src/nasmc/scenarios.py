@@ -7,27 +7,35 @@ robot ("two_link", "ur5", "panda"), or derives defaults from any other robot wit
 Rules for a robot without a preset (:func:`derive_scenario`):
 
 - **Reference** (:func:`derived_reference`): per joint a sinusoid
-  q_d,i = c_i − A_i cos(ω_i t), which starts at rest at c_i − A_i. The centre c_i is the middle
-  of the joint's range (0 where unbounded); the amplitude is a quarter of the half-range (at most
-  1 rad), cut so that the peak speed A_i ω_i is at most half the URDF velocity limit; the periods
-  are 8 s / (1 + i/4) for joint i = 0, 1, ..., so the joints move at different frequencies and
-  excite the dynamics for adaptation.
+  q_d,i = c_i − A_i cos(ω_i t), which starts at rest at c_i − A_i. The amplitude is a quarter of
+  the half-range (at most 1 rad), cut so that the peak speed A_i ω_i is at most half the URDF
+  velocity limit and c_i ± A_i stays inside the position limits; the periods are
+  8 s / (1 + i/4) for joint i = 0, 1, ..., so the joints move at different frequencies and excite
+  the dynamics for adaptation. The centre c (:func:`decoupled_centre`) is the middle of each
+  range, or, if it couples the joints less, one of 32 seeded positions in the central half of
+  the ranges (the middle often lines joints up: the Panda's joints 1 and 3 at q2 = 0).
 - **Bandwidth** (:func:`feedback_gains`): a closed-loop bandwidth f = rate / 100 by default
   (10 Hz at 1 kHz, ω = 2π f), at most rate / 50: a digital loop needs some 50–100 samples per
   closed-loop period to behave like its continuous design. Per joint the inertia scale is
-  d_i = M_ii at the centre of the reference (the nominal model). Diagonal gains cannot decouple a
-  mass matrix with strong off-diagonal terms: the fastest closed-loop mode is then κ times faster
-  than designed, with κ = max over the reference of the largest eigenvalue of M(q)⁻¹ diag(d).
-  The bandwidth is lowered until that mode, 2ωκ, stays below half the control rate [1/s]
-  (rate × period ≤ 0.5), and the printout says so.
+  d_i = M_ii at the reference's mean position (the nominal model). Diagonal gains cannot
+  decouple a mass matrix with strong off-diagonal terms: the fastest closed-loop mode is then κ
+  times faster than designed, with κ = max over the reference of the largest eigenvalue of
+  M(q)⁻¹ diag(d) (:func:`coupling`). The bandwidth is lowered until that mode, 2ωκ [1/s], stays
+  below half the control rate (mode × period ≤ 0.5: the sampled loop's pole 1 − λT stays in
+  [0.5, 1), a factor 4 from instability at 2), and the printout says so.
 - **Gains**, all giving the same critically damped linear feedback (ζ = 1, a double pole at −ω
   on a decoupled joint), so that the comparison shows what the model, the adaptation and the
   switching add: PD + gravity Kp = ω² d, Kd = 2ω d; computed torque Kp = ω², Kd = 2ω (per unit
   inertia); the sliding-mode family σ = ω/2, K1 = 2ω d (K1 η = K1 Δq̇ + K1 σ Δq = Kd Δq̇ + Kp Δq).
-- **Switching gain** K2 = 3 × the standard deviation of the vibration torque, which bounds it
-  99.7 % of the time (the paper's Eq. 19 asks K2 to dominate the disturbance); the vibration's
-  standard deviation is 0.5 % of the effort limit (or 1 % of the largest gravity torque along the
-  reference where the URDF gives none), so K2 is small next to the gravity torques.
+- **Disturbance**: a Gaussian vibration (held 10 ms, seeded) whose standard deviation is 2 % of
+  each joint's peak ideal torque M q̈_d + C q̇_d + g along the reference (at least 1 mN·m).
+- **Switching gain** K2 = 3 × that standard deviation, which bounds the vibration 99.7 % of the
+  time (the paper's Eq. 19 asks K2 to dominate the disturbance), so K2 is small next to the
+  gravity torques; but at most d_i · 0.002 rad/s / T, the relay that changes a joint's speed by
+  0.002 rad/s per control period. A stronger relay makes η chatter at the control rate, and
+  the adaptation law θ̂̇ = Λ Yᵀ η, whose regressor contains σ Δq̇, integrates σ η² > 0: the
+  inertia estimates of light joints then drift until the loop goes unstable (seen on the test
+  arms at 1 kHz with K2 ten times this cap).
 - **Adaptation** (:func:`adaptation_gains`): base parameters, θ̂(0) from the nominal model, and
   per base parameter Λ_j = γ / s_j with s_j = mean over the reference of Σ_i Y_ij² / K1_i: in the
   quasi-static loop η ≈ K1⁻¹ Y θ̃, each parameter error then decays at about γ = ω / 10 [1/s],
@@ -43,7 +51,7 @@ Rules for a robot without a preset (:func:`derive_scenario`):
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -74,10 +82,13 @@ MODE_PERIOD_BUDGET = 0.5
 #: Adaptation rate γ as a fraction of the closed-loop bandwidth ω.
 ADAPTATION_FRACTION = 1.0 / 10.0
 #: Gravity-free fallbacks of the rules, see the module docstring.
-VIBRATION_EFFORT_FRACTION = 0.005
-VIBRATION_GRAVITY_FRACTION = 0.01
+VIBRATION_TORQUE_FRACTION = 0.02
+VIBRATION_FLOOR = 1e-3
 VIBRATION_SAMPLE_TIME = 0.01
 SWITCHING_SIGMAS = 3.0
+#: Largest change of joint velocity the switching term K2 sgn(η) may cause in one control period,
+#: K2 T / d [rad/s]: a larger relay makes η chatter so much that the adaptation drifts.
+RELAY_VELOCITY_STEP = 0.002
 
 
 @dataclass(frozen=True)
@@ -115,7 +126,8 @@ class Scenario:
         torque_limit: ``"urdf"`` to saturate at the URDF's effort limits, or None.
         bandwidth_hz: The closed-loop bandwidth the gains were designed for [Hz], if any.
         notes: How each default was chosen, one sentence each.
-        dq0: Initial joint velocities [rad/s]; None for rest.
+
+    Every run starts at rest at q_d(0).
     """
 
     name: str
@@ -131,7 +143,6 @@ class Scenario:
     torque_limit: str | None = None
     bandwidth_hz: float | None = None
     notes: tuple[str, ...] = ()
-    dq0: tuple[float, ...] | None = field(default=None)
 
     @property
     def controller_names(self) -> list[str]:
@@ -196,6 +207,7 @@ class Scenario:
         ]
         for name in self.controller_names:
             lines.append(f"    {name:22s} {_format_gains(self.gains[name])}")
+        lines.append("    (every value: nasmc.scenarios.scenario(robot).gains)")
         if self.notes:
             lines.append("  how they were chosen:")
             lines += [f"    - {note}" for note in self.notes]
@@ -312,7 +324,6 @@ def paper_scenario(
         torque_limit=None,
         bandwidth_hz=None,
         notes=notes,
-        dq0=(0.0, 0.0),
     )
 
 
@@ -320,7 +331,7 @@ def paper_scenario(
 #: keep the shoulder away from full extension, and the derived rule's periods.
 UR5_CENTRE = (0.0, -1.3, 1.5, -1.8, -1.57, 0.0)
 UR5_AMPLITUDE = (0.6, 0.35, 0.45, 0.5, 0.5, 0.8)
-#: The Panda preset's reference: around Franka's "ready" pose, joint 2 kept below −0.45 rad so
+#: The Panda preset's reference: around Franka's "ready" pose, joint 2 kept below −0.5 rad so
 #: that joints 1 and 3 never line up (there M couples them strongly and diagonal gains fail).
 PANDA_CENTRE = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
 PANDA_AMPLITUDE = (0.5, 0.25, 0.5, 0.3, 0.5, 0.3, 0.6)
@@ -402,12 +413,11 @@ def derive_scenario(
     """
     duration = 10.0 if duration is None else _positive("duration", duration)
     rate = 1000.0 if control_rate is None else _positive("control_rate", control_rate)
-    reference = derived_reference(robot) if reference is None else reference
-    samples = _reference_samples(reference, max(duration, 8.0))
+    reference = derived_reference(robot, centre=decoupled_centre(robot)) if reference is None else reference
     feedback, notes = feedback_gains(robot, reference, rate, bandwidth=bandwidth, duration=max(duration, 8.0))
     omega = 2.0 * np.pi * feedback["bandwidth_hz"]
-    std = _vibration_std(robot, samples)
-    switching = SWITCHING_SIGMAS * std
+    std = _vibration_std(robot, reference, max(duration, 8.0))
+    switching = np.minimum(SWITCHING_SIGMAS * std, feedback["inertia"] * RELAY_VELOCITY_STEP * rate)
     base = robot.base_parameters()
     theta0 = base.from_standard(robot.parameters)
     adaptation = adaptation_gains(robot, reference, feedback["K1"], ADAPTATION_FRACTION * omega, duration=duration)
@@ -446,8 +456,9 @@ def derive_scenario(
     limited = bool(np.all(np.isfinite(limits)))
     notes = (
         *notes,
-        f"K2 = {SWITCHING_SIGMAS:g} × the vibration's standard deviation "
-        f"({'0.5 % of the effort limit' if limited else '1 % of the largest gravity torque'})",
+        f"vibration: standard deviation {100 * VIBRATION_TORQUE_FRACTION:g} % of each joint's peak ideal torque "
+        "along the reference; K2 = 3 × that, at most the relay that changes a joint's speed by "
+        f"{RELAY_VELOCITY_STEP:g} rad/s per period (K2 ≤ {RELAY_VELOCITY_STEP:g} · d / T)",
         f"adaptation on the {base.rank} base parameters from the nominal model, Λ_j = γ / s_j with "
         f"γ = ω/10 = {ADAPTATION_FRACTION * omega:.3g} 1/s",
         f"plant: every body × {mass_factor:g}; payload {mass:.3g} kg from 30 % to 70 % of the run",
@@ -503,6 +514,61 @@ def derived_reference(
     return Sinusoid(amplitude=a, angular_frequency=frequency, phase=-0.5 * np.pi, offset=c)
 
 
+def coupling(robot: Robot, positions: npt.ArrayLike, inertia: npt.ArrayLike | None = None) -> float:
+    """κ: how much faster than designed the fastest mode of diagonal gains is along some positions.
+
+    κ = max over the positions of the largest eigenvalue of M(q)⁻¹ diag(d), with d = M_ii at the
+    positions' mean unless given. κ = 1 for a diagonal, constant M; it grows where joints line up.
+
+    Args:
+        robot: The robot.
+        positions: Joint positions, shape (N, ndof) [rad].
+        inertia: The inertia scale d per joint [kg·m²]; default M_ii at the mean position.
+
+    Returns:
+        κ (≥ 1 up to rounding for d = M_ii at one of the positions).
+    """
+    points = np.atleast_2d(np.asarray(positions, dtype=float))
+    scale = np.diag(robot.mass_matrix(points.mean(axis=0))) if inertia is None else np.asarray(inertia, dtype=float)
+    return max(
+        float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(robot.mass_matrix(q), np.diag(scale)))))) for q in points
+    )
+
+
+def decoupled_centre(robot: Robot, candidates: int = 32, seed: int = 0) -> NDArray[np.float64]:
+    """A centre for :func:`derived_reference` where diagonal gains work: the least coupled of a few.
+
+    The candidates are the middle of each range and ``candidates`` seeded random positions in the
+    central half of each range; those whose gravity torque exceeds half an effort limit are left
+    out. The one whose reference has the smallest :func:`coupling` κ is chosen: the middle of the
+    ranges often lines joints up (the Panda's joints 1 and 3 at q2 = 0), which no diagonal gain
+    can decouple.
+
+    Args:
+        robot: The robot.
+        candidates: Number of random candidates besides the middle.
+        seed: Seed of the candidates.
+
+    Returns:
+        The centre, shape (ndof,) [rad].
+    """
+    limits = robot.limits
+    bounded = np.isfinite(limits.lower) & np.isfinite(limits.upper)
+    lower, upper = np.where(bounded, limits.lower, -np.pi), np.where(bounded, limits.upper, np.pi)
+    middle = np.where(bounded, 0.5 * (lower + upper), 0.0)
+    rng = np.random.default_rng(seed)
+    options = [middle, *(middle + 0.25 * (upper - lower) * rng.uniform(-1, 1, robot.ndof) for _ in range(candidates))]
+    best, best_coupling = middle, np.inf
+    for centre in options:
+        if np.any(np.abs(robot.gravity(centre)) > 0.5 * limits.effort):
+            continue
+        positions = _reference_samples(derived_reference(robot, centre=centre), 8.0)[::4]
+        value = coupling(robot, positions)
+        if value < best_coupling:
+            best, best_coupling = centre, value
+    return best
+
+
 def feedback_gains(
     robot: Robot,
     reference: Reference,
@@ -542,33 +608,30 @@ def feedback_gains(
         )
     positions = _reference_samples(reference, duration)
     inertia = np.diag(robot.mass_matrix(positions.mean(axis=0)))
-    coupling = max(
-        float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(robot.mass_matrix(q), np.diag(inertia))))))
-        for q in positions
-    )
+    kappa = coupling(robot, positions, inertia)
     zeta = DAMPING_RATIO
     omega = 2.0 * np.pi * requested
     notes = [
         f"bandwidth {requested:.3g} Hz ({'rate / 100' if bandwidth is None else 'requested'}); "
         f"inertia scale d = M_ii at the reference's mean position",
     ]
-    fastest = 2.0 * zeta * omega * coupling
+    fastest = 2.0 * zeta * omega * kappa
     if fastest / rate > MODE_PERIOD_BUDGET:
-        omega = MODE_PERIOD_BUDGET * rate / (2.0 * zeta * coupling)
+        omega = MODE_PERIOD_BUDGET * rate / (2.0 * zeta * kappa)
         notes.append(
-            f"bandwidth lowered to {omega / (2 * np.pi):.3g} Hz: M couples the joints (κ = {coupling:.3g}), so the "
+            f"bandwidth lowered to {omega / (2 * np.pi):.3g} Hz: M couples the joints (κ = {kappa:.3g}), so the "
             f"fastest mode 2ωκ must stay below {MODE_PERIOD_BUDGET:g} × rate"
         )
     else:
         notes.append(
-            f"coupling κ = {coupling:.3g}: the fastest mode 2ωκ = {fastest:.3g} 1/s, "
+            f"coupling κ = {kappa:.3g}: the fastest mode 2ωκ = {fastest:.3g} 1/s, "
             f"{fastest / rate:.2f} × rate (≤ {MODE_PERIOD_BUDGET:g} allowed)"
         )
     notes.append("ζ = 1: Kp = ω²d, Kd = 2ωd; computed torque ω², 2ω; sliding family σ = ω/2, K1 = 2ωd")
     gains = {
         "bandwidth_hz": omega / (2.0 * np.pi),
         "inertia": inertia,
-        "coupling": coupling,
+        "coupling": kappa,
         "Kp": omega**2 * inertia,
         "Kd": 2.0 * zeta * omega * inertia,
         "computed_torque_Kp": np.full(robot.ndof, omega**2),
@@ -622,11 +685,11 @@ def _reference_samples(reference: Reference, duration: float) -> NDArray[np.floa
     return reference.evaluate(np.linspace(0.0, duration, 100))[0]
 
 
-def _vibration_std(robot: Robot, positions: NDArray[np.float64]) -> NDArray[np.float64]:
-    effort = robot.limits.effort
-    gravity = np.abs(np.array([robot.gravity(q) for q in positions])).max(axis=0)
-    fallback = np.maximum(VIBRATION_GRAVITY_FRACTION * gravity, 0.01)
-    return np.where(np.isfinite(effort), VIBRATION_EFFORT_FRACTION * effort, fallback)
+def _vibration_std(robot: Robot, reference: Reference, duration: float) -> NDArray[np.float64]:
+    """VIBRATION_TORQUE_FRACTION of each joint's peak ideal torque along the reference [N·m]."""
+    q, dq, ddq = reference.evaluate(np.linspace(0.0, duration, 200))
+    ideal = np.array([robot.inverse_dynamics(a, b, c) for a, b, c in zip(q, dq, ddq, strict=True)])
+    return np.maximum(VIBRATION_TORQUE_FRACTION * np.abs(ideal).max(axis=0), VIBRATION_FLOOR)
 
 
 def _vector(argument: str, value: npt.ArrayLike, n: int) -> NDArray[np.float64]:
