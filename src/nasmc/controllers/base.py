@@ -94,27 +94,82 @@ def gain_vector(argument: str, value: npt.ArrayLike, n: int, *, allow_zero: bool
     Raises:
         DimensionError, NonFiniteError, ParameterError: With the argument, the value and the fix.
     """
+    forms = f"a number, {n} values, or a diagonal {n}×{n} matrix"
     try:
+        given = np.asarray(value)
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ParameterError(argument, value, "expected a number, one per joint, or a diagonal matrix") from None
+        raise ParameterError(argument, _shown(value), f"expected {forms}") from None
+    if given.dtype.kind in "bcUSV" or (given.dtype.kind == "O" and any(_not_a_number(x) for x in given.flat)):
+        kind = _KINDS.get(given.dtype.kind, "other objects")
+        raise ParameterError(argument, _shown(value), f"expected {forms} of real numbers, not {kind}")
     if array.ndim == 2:
         if array.shape != (n, n):
-            raise DimensionError(argument, (n, n), array.shape, "a gain matrix is square, one row per entry")
-        if np.any(array - np.diag(np.diag(array))):
-            raise ParameterError(argument, array.tolist(), "a gain matrix must be diagonal; pass its diagonal")
+            raise DimensionError(argument, (n, n), array.shape, f"a gain matrix is square: give {forms}")
+        if not np.all(np.isfinite(array)):
+            raise NonFiniteError(argument)
+        off_diagonal = np.abs(array - np.diag(np.diag(array)))
+        if np.any(off_diagonal):
+            i, j = np.unravel_index(int(np.argmax(off_diagonal)), array.shape)
+            raise ParameterError(
+                argument,
+                _shown(array),
+                f"a gain matrix must be diagonal, but entry [{i}, {j}] is {array[i, j]:g}; pass its diagonal "
+                f"({n} values)",
+            )
         array = np.diag(array).copy()
     elif array.ndim == 0:
         array = np.full(n, float(array))
     elif array.shape != (n,):
-        raise DimensionError(argument, (n,), array.shape, "give a scalar or one value per entry")
+        raise DimensionError(argument, (n,), array.shape, f"give {forms}")
     else:
         array = array.copy()
     if not np.all(np.isfinite(array)):
         raise NonFiniteError(argument)
-    if allow_zero:
-        if np.any(array < 0):
-            raise ParameterError(argument, array.tolist(), "must be >= 0 (0 switches the term off)")
-    elif np.any(array <= 0):
-        raise ParameterError(argument, array.tolist(), "must be positive (positive definite)")
+    bad = array < 0 if allow_zero else array <= 0
+    if np.any(bad):
+        entries = np.flatnonzero(bad).tolist()
+        if np.ndim(value) == 0 or len(entries) == n:
+            where = ""
+        else:
+            shown = ", ".join(str(k) for k in entries[:6]) + (", ..." if len(entries) > 6 else "")
+            where = f"; entr{'ies' if len(entries) > 1 else 'y'} {shown} {'are' if len(entries) > 1 else 'is'} not"
+        requirement = (
+            "every entry must be >= 0 (0 switches the term off)"
+            if allow_zero
+            else "every entry must be > 0 (a positive-definite gain)"
+        )
+        raise ParameterError(argument, _shown(value), requirement + where)
     return array
+
+
+# Kinds of NumPy arrays that are not real numbers, for messages.
+_KINDS = {"b": "booleans", "c": "complex numbers", "U": "text", "S": "text", "V": "raw bytes", "O": "None or objects"}
+
+
+class _Abbreviated(str):
+    """A summary of a large array, shown without quotes in messages."""
+
+    __slots__ = ()
+
+    def __repr__(self) -> str:
+        return str(self)
+
+
+def _shown(value: object) -> object:
+    """The value as a message shows it: a number, a short list, or a summary of a large array."""
+    try:
+        if np.asarray(value).dtype.kind not in "iuf":
+            return value
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return value
+    if array.ndim == 0:
+        return float(array)
+    if array.size <= 12:
+        return array.tolist()
+    return _Abbreviated(np.array2string(array, threshold=6, edgeitems=2, separator=", ").replace("\n", ""))
+
+
+def _not_a_number(item: object) -> bool:
+    return item is None or isinstance(item, str | bytes | bool | np.bool_ | complex)
