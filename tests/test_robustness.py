@@ -85,3 +85,17 @@ def test_report_table_has_a_row_per_fault():
     table = robustness.format_report(report)
     assert "| none | yes | 0.100 |" in table
     assert "| bad | NO | — |" in table
+
+
+def test_robustness_json_from_the_command_line(capsys):
+    import json
+
+    from nasmc.cli import main
+
+    assert main(["robustness", "--robot", "two_link", "--duration", "0.2", "--long-run", "0.5", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["robot"] == "two_link"
+    assert len(report["faults"]) == 9
+    for row in report["faults"]:
+        assert set(row) == {"fault", "description", "held", "err_max_deg", "err_rms_deg", "tau_peak_nm", "note"}
+    assert main(["robustness", "--robot", "no_such_robot"]) == 2

@@ -235,7 +235,29 @@ def _run_animate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_robustness(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--robot", default="two_link", help="an example name or a URDF path (default two_link)")
+    parser.add_argument("--duration", type=float, default=None, help="simulated time of each run [s]")
+    parser.add_argument("--long-run", type=float, default=120.0, help="length of the drift check run [s] (120)")
+    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+
+
+def _run_robustness(args: argparse.Namespace) -> int:
+    from . import robustness
+
+    show = not args.json and sys.stderr.isatty()
+    report = robustness.robustness_report(
+        resolve_robot(args.robot),
+        duration=args.duration,
+        progress=(lambda name: print(f"running: {name} ...", file=sys.stderr)) if show else None,
+        long_run=args.long_run,
+    )
+    print(json.dumps(report) if args.json else robustness.format_report(report))
+    return 0
+
+
 COMMANDS: dict[str, Command] = {
+    "robustness": ("the paper's controller against the faults a real arm has", _add_robustness, _run_robustness),
     "bench": ("time the controller and the simulator against a NumPy port", _add_bench, _run_bench),
     "reproduce": ("run the paper's two-link study and compare with its Tables 2–4", _add_reproduce, _run_reproduce),
     "check-skew": ("check Property 1 (Ṁ − 2C skew-symmetric) numerically", _add_check_skew, _run_check_skew),

@@ -126,8 +126,8 @@ def baseline(robot: Robot, duration: float | None = None) -> Baseline:
     )
 
 
-def faults(base: Baseline) -> list[Fault]:
-    """The faults tried, each with its numbers."""
+def faults(base: Baseline, long_run: float = LONG_RUN_S) -> list[Fault]:
+    """The faults tried, each with its numbers; the long run lasts ``long_run`` seconds."""
     model = base.model
     duration = base.options["duration"]
     half = 0.5 * duration
@@ -167,8 +167,8 @@ def faults(base: Baseline) -> list[Fault]:
         ),
         Fault(
             "long run",
-            f"{LONG_RUN_S:g} s with the baseline's disturbances: does θ̂ stay bounded?",
-            {"duration": LONG_RUN_S},
+            f"{long_run:g} s with the baseline's disturbances: does θ̂ stay bounded?",
+            {"duration": long_run},
         ),
     ]
 
@@ -210,7 +210,10 @@ def _note(result: Result) -> str:
 
 
 def robustness_report(
-    robot: Robot, duration: float | None = None, progress: Callable[[str], None] | None = None
+    robot: Robot,
+    duration: float | None = None,
+    progress: Callable[[str], None] | None = None,
+    long_run: float = LONG_RUN_S,
 ) -> dict[str, Any]:
     """Every fault on one robot.
 
@@ -218,13 +221,14 @@ def robustness_report(
         robot: The robot.
         duration: Simulated time of each run but the long one [s]; default the baseline's.
         progress: Called with each fault's name before it runs.
+        long_run: Length of the long run [s].
 
     Returns:
         ``{"robot", "baseline", "bound_deg", "faults": [FaultOutcome.to_dict(), ...]}``.
     """
     base = baseline(robot, duration)
     outcomes = []
-    for fault in faults(base):
+    for fault in faults(base, long_run):
         if progress is not None:
             progress(fault.name)
         outcomes.append(run_fault(base, fault).to_dict())
