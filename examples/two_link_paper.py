@@ -36,7 +36,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--force", action="store_true", help="overwrite the files of an earlier run")
     args = parser.parse_args(argv)
     out = Path(args.out)
-    files = [out / "result.npz", out / "comparison.png", *(out / f"{name}.png" for name in FIGURES)]
+    files = [
+        out / "result.npz",
+        out / "comparison.png",
+        *(out / f"{name}.png" for name in FIGURES),
+        out / "animation.html",
+    ]
     check_writable(files, args.force)
 
     # The paper's study, term by term.
@@ -67,6 +72,7 @@ def main(argv: list[str] | None = None) -> None:
     result.save(out / "result.npz")
     for name in FIGURES:
         plotting.save_figure(result.plot(name), out / f"{name}.png")
+    result.animate(out / "animation.html", robot=robot, force=True)  # 3D, the reference as a green ghost
 
     # Every controller on the paper's scenario, with a model error and a physical payload.
     scenario = paper_scenario(robot, duration=args.duration)

@@ -38,7 +38,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--force", action="store_true", help="overwrite the files of an earlier run")
     args = parser.parse_args(argv)
     out = Path(args.out)
-    files = [out / "comparison.png", out / "result.npz", *(out / f"{name}.png" for name in FIGURES)]
+    files = [
+        out / "comparison.png",
+        out / "result.npz",
+        *(out / f"{name}.png" for name in FIGURES),
+        out / "animation.html",
+    ]
     check_writable(files, args.force)
 
     scenario = ur5_scenario(nasmc.Robot.example("ur5"), duration=args.duration)
@@ -52,6 +57,8 @@ def main(argv: list[str] | None = None) -> None:
         paper_law.result.save(out / "result.npz")
         for name in FIGURES:
             plotting.save_figure(paper_law.result.plot(name), out / f"{name}.png")
+        # A 3D animation of the paper's law (the green ghost is the reference), one HTML file.
+        paper_law.result.animate(out / "animation.html", robot=scenario.model, force=True)
     print("\nFiles:\n" + "\n".join(f"  {path}" for path in files if path.exists()))
 
 

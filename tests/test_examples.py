@@ -11,7 +11,7 @@ import pytest
 from nasmc.controllers import CONTROLLERS
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-FIGURES = ["comparison.png", "tracking.png", "error.png", "torque.png", "estimate.png"]
+OUTPUTS = ["comparison.png", "tracking.png", "error.png", "torque.png", "estimate.png", "animation.html"]
 
 
 def run_example(example: str, out: Path, *extra: str) -> subprocess.CompletedProcess:
@@ -36,7 +36,7 @@ def test_example_runs_end_to_end(example, printed, tmp_path):
     assert "max|Δq|" in done.stdout
     for name in CONTROLLERS:
         assert f"\n{name} " in done.stdout, name
-    for name in ["result.npz", *FIGURES]:
+    for name in ["result.npz", *OUTPUTS]:
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
 
 
