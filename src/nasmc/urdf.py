@@ -206,7 +206,7 @@ def check_model(model: pin.Model, path: str | Path) -> None:
         )
 
 
-def check_urdf(path: Path) -> None:
+def check_urdf(path: str | Path) -> None:
     """Find the usual mistakes of a URDF and explain them.
 
     Checks what Pinocchio's parser reads, with the parser's rules for numbers:
@@ -236,8 +236,9 @@ def check_urdf(path: Path) -> None:
         URDFError: What is wrong, where, and how to fix it, with the line where it is known.
         ModelError: A floating or planar joint.
     """
+    path = Path(path)
     root, lines = _parse(path)
-    document = _Document(Path(path), lines)
+    document = _Document(path, lines)
     document.check(root)
 
 
@@ -493,7 +494,7 @@ class _Document:
         if kind in ("floating", "planar"):
             raise ModelError(
                 f"{self.path}: joint {name!r} is {kind}; nasmc controls fixed-base arms with revolute, "
-                "continuous and prismatic joints"
+                "continuous and prismatic joints: make it fixed, or describe the arm from its base link on"
             )
         ends = {}
         for end in ("parent", "child"):
