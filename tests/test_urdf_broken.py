@@ -317,28 +317,6 @@ CASES = [
         '<inertia ixx="0.01"',
     ),
     Broken(
-        "principal moments violating the triangle inequality",
-        link1_inertia('<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"/>'),
-        r"the principal moments of inertia of link 'link1' \(0.001, 0.001, 0.01 kg·m²\) violate the triangle "
-        r"inequality: 0.001 \+ 0.001 < 0.01, which no rigid body can have; correct ixx..izz",
-        '<inertia ixx="0.001"',
-    ),
-    Broken(
-        "triangle inequality violated in principal axes only",
-        link1_inertia(TURNED_ROD),
-        r"principal moments of inertia of link 'link1' \(0.001, 0.001, 0.01 kg·m²\) violate the triangle",
-        TURNED_ROD,
-    ),
-    Broken(
-        "the same tensor under a rotated inertial origin",
-        replace(
-            f'<origin xyz="0.6 0 0" rpy="0 0 0"/>\n      {MASS1}\n      {ZERO_INERTIA}',
-            f'<origin xyz="0.6 0 0" rpy="0.7 0.2 -1.1"/>\n      {MASS1}\n      {TURNED_ROD}',
-        ),
-        r"principal moments of inertia of link 'link1' \(0.001, 0.001, 0.01 kg·m²\) violate the triangle",
-        TURNED_ROD,
-    ),
-    Broken(
         "massless moving link",
         lambda: without_inertial(TWO_LINK, "link2"),
         r"joint 'joint2' moves no mass at q = 0 \(diagonal of the mass matrix 0, largest 0.18\): the links carried "
@@ -675,3 +653,26 @@ def test_what_the_checks_miss_is_refused_with_the_parsers_words(tmp_path: Path, 
     path.write_text(TWO_LINK.replace('effort="20" ', "", 1))
     with pytest.raises(nasmc.URDFError, match=r"Pinocchio cannot read it \(joint \[joint1\]: limit has no effort"):
         nasmc.Robot.from_urdf(path)
+
+
+TRIANGLE_CASES = {
+    "principal moments violating the triangle inequality": link1_inertia(
+        '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"/>'
+    ),
+    "triangle inequality violated in principal axes only": link1_inertia(TURNED_ROD),
+    "the same tensor under a rotated inertial origin": replace(
+        f'<origin xyz="0.6 0 0" rpy="0 0 0"/>\n      {MASS1}\n      {ZERO_INERTIA}',
+        f'<origin xyz="0.6 0 0" rpy="0.7 0.2 -1.1"/>\n      {MASS1}\n      {TURNED_ROD}',
+    ),
+}
+
+
+@pytest.mark.parametrize("edit", TRIANGLE_CASES.values(), ids=TRIANGLE_CASES.keys())
+def test_triangle_inequality_is_a_warning_and_the_arm_loads(tmp_path: Path, edit: Callable[[], str]):
+    """Published URDFs (example-robot-data's hands, pr2, romeo) break it slightly; they must load."""
+    path = tmp_path / "arm.urdf"
+    path.write_text(edit())
+    with pytest.warns(nasmc.InertiaWarning, match=r"arm.urdf:\d+: the principal moments of inertia of link 'link1' "
+                      r"\(0.001, 0.001, 0.01 kg·m²\) violate the triangle inequality: 0.001 \+ 0.001 < 0.01"):
+        robot = nasmc.Robot.from_urdf(path)
+    assert robot.ndof == 2

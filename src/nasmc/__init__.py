@@ -35,7 +35,7 @@ from .sensing import Sensor
 from .simulator import JointLimitWarning, simulate
 from .skew import SkewReport, check_skew_symmetry, mass_matrix_derivative
 from .uncertainty import point_mass_parameters, scaled_inertia, with_payload
-from .urdf import MissingMeshWarning
+from .urdf import InertiaWarning, MissingMeshWarning
 
 __version__ = "0.1.0"
 
@@ -51,6 +51,7 @@ __all__ = [
     "Disturbance",
     "FunctionDisturbance",
     "GaussianVibration",
+    "InertiaWarning",
     "JointLimitWarning",
     "JointLimits",
     "Metrics",

@@ -55,6 +55,10 @@ _LEADING_SPACE = " \t\n\r\v\f"
 _VERSION = re.compile(r"\s*0*1\.[0-9]+")
 
 
+class InertiaWarning(UserWarning):
+    """A link's inertia breaks the triangle inequality: no rigid body has it, but the dynamics compute."""
+
+
 class MissingMeshWarning(UserWarning):
     """A mesh of the URDF's visual geometry could not be found; the robot has no visuals."""
 
@@ -420,11 +424,16 @@ class _Document:
                 fix=fix,
             )
         if moments[0] + moments[1] < moments[2] - tolerance:
-            raise self.error(
-                inertia,
-                f"the principal moments of inertia of link {name!r} ({shown} kg·m²) violate the triangle "
-                f"inequality: {moments[0]:.6g} + {moments[1]:.6g} < {moments[2]:.6g}, which no rigid body can have",
-                fix=fix + "; for a thin rod or disc the largest moment equals the sum of the other two",
+            # Many published URDFs (hands, humanoids in example-robot-data) break this slightly;
+            # their dynamics still compute, so it is a warning and not a refusal.
+            line = self.lines.get(inertia)
+            where = f"{self.path}:{line}" if line is not None else str(self.path)
+            warnings.warn(
+                f"URDF {where}: the principal moments of inertia of link {name!r} ({shown} kg·m²) violate the "
+                f"triangle inequality: {moments[0]:.6g} + {moments[1]:.6g} < {moments[2]:.6g}, which no rigid body "
+                f"can have; {fix}; for a thin rod or disc the largest moment equals the sum of the other two",
+                InertiaWarning,
+                stacklevel=2,
             )
 
     def geometry(self, element: ET.Element, kind: str, owner: str) -> None:
@@ -724,6 +733,7 @@ __all__ = [
     "INERTIA_TOLERANCE",
     "SINGULAR_TOLERANCE",
     "URDF_JOINT_TYPES",
+    "InertiaWarning",
     "MissingMeshWarning",
     "check_model",
     "check_urdf",
