@@ -204,11 +204,6 @@ def test_signals_refuse_inconsistent_lengths():
         nasmc.Sinusoid([0.2, np.nan], [1.0, 2.0])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=(ValueError, TypeError),
-    reason="PiecewiseConstant lets ValueError/TypeError through for malformed intervals (reported; disturbances.py)",
-)
 @pytest.mark.parametrize(
     "intervals",
     [[(0.0, 1.0, "ab")], [(0.0, 1.0)], [("soon", 1.0, [0.1, 0.1])]],

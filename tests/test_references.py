@@ -76,6 +76,8 @@ def test_bad_references():
         nasmc.Sinusoid([1.0, 2.0], [1.0, 2.0, 3.0])
     with pytest.raises(nasmc.NonFiniteError, match="amplitude"):
         nasmc.Sinusoid([np.nan], [1.0])
+    with pytest.raises(nasmc.ParameterError, match="decay"):
+        nasmc.Sinusoid([1.0], [1.0], decay=-0.1)
     with pytest.raises(nasmc.ParameterError, match="strictly increasing"):
         nasmc.QuinticPath([[0.0], [1.0]], [1.0, 1.0])
     with pytest.raises(nasmc.DimensionError, match="times"):

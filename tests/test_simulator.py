@@ -174,3 +174,7 @@ def test_inconsistent_arguments(two_link):
         nasmc.simulate(load("ur5"), controller, reference, 1.0, 1000)
     with pytest.raises(nasmc.ParameterError, match="substeps"):
         nasmc.simulate(two_link, controller, reference, 1.0, 1000, substeps=0)
+    with pytest.raises(nasmc.ParameterError, match="not a boolean"):
+        nasmc.simulate(two_link, controller, reference, 1.0, True)
+    with pytest.raises(nasmc.ParameterError, match=r"would take about .* GB"):
+        nasmc.simulate(two_link, controller, reference, 1.0, 1e12)

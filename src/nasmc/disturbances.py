@@ -147,13 +147,22 @@ class PiecewiseConstant(Disturbance):
         if not intervals:
             raise ParameterError("intervals", intervals, "give at least one (start, end, torque) interval")
         parsed = []
-        for start, end, value in intervals:
-            vector = np.atleast_1d(np.asarray(value, dtype=float))
+        for interval in intervals:
+            try:
+                start, end, value = interval
+                start, end = float(start), float(end)
+                vector = np.atleast_1d(np.asarray(value, dtype=float))
+            except (TypeError, ValueError):
+                raise ParameterError(
+                    "intervals", interval, "each interval is (start [s], end [s], torque per joint [N·m])"
+                ) from None
+            if vector.ndim != 1:
+                raise DimensionError("intervals", (-1,), vector.shape, "each torque is one value per joint")
             if not (np.isfinite(start) and np.isfinite(end) and end > start):
                 raise ParameterError("intervals", (start, end), "each interval needs finite times with end > start")
             if not np.all(np.isfinite(vector)):
                 raise NonFiniteError("intervals")
-            parsed.append((float(start), float(end), vector))
+            parsed.append((start, end, vector))
         parsed.sort(key=lambda item: item[0])
         n = parsed[0][2].shape[0]
         for (s0, e0, _), (s1, _, v1) in itertools.pairwise(parsed):

@@ -80,6 +80,8 @@ class Sinusoid(Reference):
         self.phase = _per_joint("phase", phase, n)
         self.offset = _per_joint("offset", offset, n)
         self.decay = _per_joint("decay", decay, n)
+        if np.any(self.decay < 0):
+            raise ParameterError("decay", self.decay.tolist(), "a decay rate is >= 0 [1/s] (a negative one grows)")
 
     @property
     def ndof(self) -> int:

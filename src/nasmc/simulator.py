@@ -22,6 +22,10 @@ from .robot import Robot, as_array
 from .sensing import Sensor
 
 
+#: Largest memory a run's arrays may take [GB]; beyond it simulate refuses the run.
+MAX_RESULT_GB = 8.0
+
+
 def simulate(
     robot: Robot,
     controller: Controller,
@@ -91,6 +95,15 @@ def simulate(
     steps = round(duration * control_rate)
     if steps < 1:
         raise ParameterError("duration", duration, f"shorter than one control period ({1 / control_rate:g} s)")
+    estimate_size = 0 if controller.estimate is None else controller.estimate.shape[0]
+    gigabytes = steps * (substeps + 8) * (n + estimate_size) * 8 / 1e9
+    if gigabytes > MAX_RESULT_GB:
+        raise ParameterError(
+            "duration × control_rate",
+            f"{steps} steps",
+            f"the result would take about {gigabytes:.3g} GB (the limit is {MAX_RESULT_GB:g} GB); "
+            "shorten the duration or lower the control rate",
+        )
     period = 1.0 / control_rate
     times = np.arange(steps) / control_rate
     q_des, dq_des, ddq_des = reference.evaluate(times)
@@ -363,6 +376,8 @@ def _plant_changes(
 
 
 def _positive(argument: str, value: object) -> float:
+    if isinstance(value, bool | np.bool_):
+        raise ParameterError(argument, value, "expected a number, not a boolean")
     try:
         number = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
