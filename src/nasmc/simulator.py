@@ -21,7 +21,6 @@ from .result import Result
 from .robot import Robot, as_array
 from .sensing import Sensor
 
-
 #: Largest memory a run's arrays may take [GB]; beyond it simulate refuses the run.
 MAX_RESULT_GB = 8.0
 
