@@ -99,3 +99,15 @@ def test_robustness_json_from_the_command_line(capsys):
     for row in report["faults"]:
         assert set(row) == {"fault", "description", "held", "err_max_deg", "err_rms_deg", "tau_peak_nm", "note"}
     assert main(["robustness", "--robot", "no_such_robot"]) == 2
+
+
+def test_robustness_on_a_six_axis_arm(capsys):
+    import json
+
+    from nasmc.cli import main
+
+    assert main(["robustness", "--robot", "ur5", "--duration", "0.3", "--long-run", "0.3", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["robot"] == "ur5" and len(report["faults"]) == 9
+    none = report["faults"][0]
+    assert none["held"] and len(none["err_max_deg"]) == 6

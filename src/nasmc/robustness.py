@@ -120,7 +120,6 @@ def baseline(robot: Robot, duration: float | None = None) -> Baseline:
             "duration": preset.duration,
             "control_rate": preset.control_rate,
             "disturbance": preset.disturbance,
-            "dq0": None if preset.dq0 is None else np.array(preset.dq0),
         },
         payload_mass=mass,
     )
