@@ -8,7 +8,6 @@ import pytest
 import nasmc
 from conftest import load
 from nasmc import kernels, paper
-from nasmc.bench import middle_pose
 
 pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba is not installed")
 
@@ -46,7 +45,7 @@ def test_switching_and_base_parameters_on_both_paths(switching, boundary, parame
 @pytest.mark.parametrize("name", ["panda", "continuous_arm"])
 def test_other_arms_on_both_paths(name):
     robot = load(name)
-    q0 = middle_pose(robot)
+    q0 = robot.random_state(np.random.default_rng(1))[0]  # inside the limits
     reference = nasmc.Sinusoid(0.2, 1.0, offset=q0)
 
     def run():

@@ -22,14 +22,20 @@ import numpy as np
 
 from . import kernels, paper
 from .catalog import load_example
-from .controllers import AdaptiveSlidingMode
 from .errors import NasmcError, ParameterError
-from .references import Sinusoid
 from .robot import Robot
+from .scenarios import Scenario, scenario
 from .simulator import simulate
 
 #: The paper's Table 3 figure [µs per call], the target for the two-link controller.
 PAPER_US_PER_CALL = 6.2
+#: The controller benchmarked on every arm.
+ADAPTIVE = "adaptive_sliding_mode"
+
+
+def preset(robot: Robot) -> Scenario:
+    """The arm's nominal preset scenario (:func:`nasmc.scenarios.scenario`): its reference and gains."""
+    return scenario(robot, kind="nominal")
 
 
 def numpy_port() -> ModuleType:
@@ -45,27 +51,6 @@ def numpy_port() -> ModuleType:
             spec.loader.exec_module(module)  # type: ignore[union-attr]
             return module
     raise NasmcError("benchmarks/numpy_port.py is missing from this installation; reinstall nasmc")
-
-
-def arm_controller(robot: Robot) -> AdaptiveSlidingMode:
-    """The adaptive sliding mode used by the benchmark on ur5 and panda (stable at 1 kHz).
-
-    σ = 5 1/s and K1 = 10·diag(M(q_mid)) (a closed-loop rate of about 10 1/s per joint, far
-    below the 1 kHz control rate), K2 = 0.5 N·m, Λ = 0.1, θ̂(0) = 0.
-    """
-    return AdaptiveSlidingMode(robot, 10.0 * np.diag(robot.mass_matrix(middle_pose(robot))), 0.5, 5.0, 0.1)
-
-
-def middle_pose(robot: Robot) -> np.ndarray:
-    """The middle of the joint ranges [rad] (zero where a joint is unbounded)."""
-    limits = robot.limits
-    bounded = np.isfinite(limits.lower) & np.isfinite(limits.upper)
-    return np.where(bounded, 0.5 * (np.where(bounded, limits.lower, 0.0) + np.where(bounded, limits.upper, 0.0)), 0.0)
-
-
-def arm_reference(robot: Robot) -> Sinusoid:
-    """Sinusoids of 0.3 rad at 0.5–1.1 rad/s around the middle of the joint ranges."""
-    return Sinusoid(0.3, np.linspace(0.5, 1.1, robot.ndof), offset=middle_pose(robot))
 
 
 def controller_us_per_call(controller: Any, robot: Robot, calls: int = 20_000, seed: int = 0) -> float:
@@ -143,7 +128,7 @@ def run_benchmarks(
     for name in ("two_link", "ur5", "panda"):
         say(f"controller on {name}")
         robot = load_example(name)
-        controller = paper.controller(robot) if name == "two_link" else arm_controller(robot)
+        controller = paper.controller(robot) if name == "two_link" else preset(robot).controller(ADAPTIVE)
         report["controller_us"][name] = controller_us_per_call(controller, robot, calls)
 
     say(f"paper run ({duration:g} s at 10 kHz)")
@@ -152,11 +137,10 @@ def run_benchmarks(
     report["realtime_factor"]["paper"] = duration / nasmc_seconds
 
     say(f"panda run ({duration:g} s at 1 kHz)")
-    panda = load_example("panda")
-    reference = arm_reference(panda)
+    panda = preset(load_example("panda"))
 
     def panda_run() -> Any:
-        return simulate(panda, arm_controller(panda), reference, duration, 1000.0)
+        return simulate(panda.plant, panda.controller(ADAPTIVE), panda.reference, duration, 1000.0)
 
     panda_seconds = _median_seconds(panda_run, repeat)
     report["realtime_factor"]["panda_1khz"] = duration / panda_seconds
