@@ -100,12 +100,15 @@ def test_the_page_loads_nothing_from_the_network(pages):
 def test_meshes_are_in_the_file_once(pages):
     robot = nasmc.Robot.example("ur5")
     commands = commands_of(pages["ur5"])
-    set_objects = [c["path"] for c in commands if c["type"] == "set_object"]
-    assert len(set_objects) == len(set(set_objects))
-    meshes = [c for c in commands if c["type"] == "set_object" and c["object"]["object"].get("format") == "dae"]
-    assert len(meshes) == robot.visual_model.ngeoms == 7  # the arm's Collada files, each once
-    ghosts = [path for path in set_objects if path.startswith("/meshcat/ghost/")]
-    assert len(ghosts) == 6  # the moving links, as Pinocchio's triangles
+    set_objects = [c for c in commands if c["type"] == "set_object"]
+    assert len({c["path"] for c in set_objects}) == len(set_objects)
+    for root, count in (("/meshcat/robot/visuals/", 7), ("/meshcat/ghost/visuals/", 6)):
+        meshes = {c["path"][len(root) :]: c["object"] for c in set_objects if c["path"].startswith(root)}
+        assert len(meshes) == count  # the arm's links, and the ghost's moving ones
+        for geometry in robot.visual_model.geometryObjects:
+            if geometry.name in meshes:  # Pinocchio's triangles, as one float32 array: 3 per vertex
+                attributes = meshes[geometry.name]["geometries"][0]["data"]["attributes"]
+                assert len(typed_array(attributes["position"]["array"])) == 3 * geometry.geometry.num_vertices
     (animation_command,) = [c for c in commands if c["type"] == "set_animation"]
     frames = 30  # 0 to 0.999 s (1000 steps at 1 kHz) at 30 frames per second
     for clip in animation_command["animations"]:
@@ -120,13 +123,22 @@ def test_meshes_are_in_the_file_once(pages):
     assert {len(key["value"]) for key in keys} == {3, 4}
 
 
+def test_mesh_files_can_be_embedded_instead(tmp_path):
+    page = animation.animate(ur5_run(), tmp_path / "files.html", mesh_files=True, ghost=False)
+    meshes = [c for c in commands_of(page) if c["type"] == "set_object" and c["path"].startswith("/meshcat/robot/")]
+    assert [c["object"]["object"]["format"] for c in meshes] == ["dae"] * 7  # each Collada file, once
+    robot = nasmc.Robot.example("ur5")
+    for command, geometry in zip(meshes, robot.visual_model.geometryObjects, strict=True):
+        assert command["object"]["object"]["data"] == Path(geometry.meshPath).read_text()
+
+
 def test_the_file_grows_with_frames_by_poses_only(tmp_path):
     result = ur5_run()
     few = animation.animate(result, tmp_path / "few.html", fps=10).stat().st_size  # 11 frames
     many = animation.animate(result, tmp_path / "many.html", fps=40).stat().st_size  # 41 frames
     robot = nasmc.Robot.example("ur5")
-    mesh_bytes = sum(Path(g.meshPath).stat().st_size for g in robot.visual_model.geometryObjects)
-    assert few < mesh_bytes  # compressed, and the meshes are in it once
+    triangles = sum(12 * (g.geometry.num_vertices + g.geometry.num_tris) for g in robot.visual_model.geometryObjects)
+    assert few < 2 * triangles  # the arm's and its ghost's meshes, compressed, each once
     poses_per_frame = (many - few) / 30
     assert 0 < poses_per_frame < 2_000  # 13 links × (position + quaternion), not a mesh per frame
     assert many < 1.02 * few

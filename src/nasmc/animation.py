@@ -8,20 +8,21 @@ arm driven by ``result.q_des``, and the actual and desired end-effector paths as
 How the file is made:
 
 - Pinocchio's :class:`pinocchio.visualize.MeshcatVisualizer` loads the geometry into a meshcat
-  scene, once (``Robot.visual_model``: primitives, or meshes resolved from ``package://``). The
-  ghost is a second copy of the moving links, built from the triangles Pinocchio already holds
-  (so that it can be tinted and made translucent; Collada files keep their own colours).
+  scene, once (``Robot.visual_model``: primitives, and the triangles of the meshes Pinocchio
+  resolved from ``package://``, in the URDF's colours). The ghost is a second copy of the
+  moving links, tinted and translucent, and drawn behind the arm where the two coincide.
 - The run is decimated to ``fps`` frames per second and stored as a
   :class:`meshcat.animation.Animation`: per frame, only the pose (position and quaternion) of
-  each moving link. Mesh data is therefore in the file once, whatever the length of the run.
+  each moving link. Mesh data is therefore in the file once (for the arm, once more for its
+  ghost), whatever the length of the run.
 - meshcat keeps the scene in a local server process, which hands back the whole page through
   :meth:`meshcat.Visualizer.static_html`. nasmc starts that server itself, bound to the loopback
   interface only (meshcat 0.3.2 would listen on every interface), and kills it, waiting for it
   to exit, as soon as the page is received.
-- The page is then repacked: each of meshcat's scene commands is gzip-compressed (about four
-  times smaller for Collada meshes) and a small script replays them in order with the
-  browser's ``DecompressionStream`` (Chrome/Edge 80+, Firefox 113+, Safari 16.4+; pass
-  ``compress=False`` for older browsers).
+- The page is then repacked: each of meshcat's scene commands is gzip-compressed (meshes
+  shrink to about half, Collada files to a quarter) and a small script replays them in order
+  with the browser's ``DecompressionStream`` (Chrome/Edge 80+, Firefox 113+, Safari 16.4+;
+  pass ``compress=False`` for older browsers).
 
 Controlling time in the page: the URL fragment ``#t=SECONDS`` (e.g. ``run.html#t=2.5``) pauses
 the animation at that time since the start of the run instead of playing it; changing the
@@ -197,6 +198,7 @@ def animate(
     end_effector: str | None = None,
     camera: npt.ArrayLike | None = None,
     grid: bool = True,
+    mesh_files: bool = False,
     compress: bool = True,
     force: bool = False,
 ) -> Path:
@@ -220,7 +222,11 @@ def animate(
         camera: Camera position in the world frame, shape (3,) [m]; default framed on the
             box holding the whole motion, seen from the front (-y), right and above.
         grid: Draw a floor grid (lines FLOOR_SPACING apart) under the motion.
-        compress: Gzip the scene inside the file (about four times smaller with meshes;
+        mesh_files: Embed the mesh files themselves (Collada, STL, OBJ), with their own
+            colours, instead of the triangles Pinocchio loaded from them in the URDF's colour.
+            meshcat 0.3 drops parts of some Collada files (UR5's); the default draws every arm
+            whole, and is smaller.
+        compress: Gzip the scene inside the file (about half the size with meshes;
             needs a browser with ``DecompressionStream``, as every current one has).
         force: Overwrite an existing file.
 
@@ -240,7 +246,7 @@ def animate(
     robot = robot if robot is not None else robot_for(result)
     scene = _plan(result, robot, fps=fps, end_effector=end_effector, camera=camera)
     with _meshcat_server() as (visualizer, _):
-        _build(visualizer, robot, scene, fps=fps, ghost=ghost, paths=paths, grid=grid)
+        _build(visualizer, robot, scene, fps=fps, ghost=ghost, paths=paths, grid=grid, mesh_files=mesh_files)
         html = _request_scene(visualizer)
     page = _repack(html, compress=compress)
     atomic_write(path, lambda handle: handle.write(page))
@@ -281,6 +287,7 @@ def serve(
     end_effector: str | None = None,
     camera: npt.ArrayLike | None = None,
     grid: bool = True,
+    mesh_files: bool = False,
 ) -> LiveViewer:
     """Show a run in a live meshcat viewer (a local server on 127.0.0.1) instead of a file.
 
@@ -293,6 +300,7 @@ def serve(
         end_effector: As for :func:`animate`.
         camera: As for :func:`animate`.
         grid: As for :func:`animate`.
+        mesh_files: As for :func:`animate`.
 
     Returns:
         The viewer: open its :attr:`~LiveViewer.url` in a browser; close it when done.
@@ -306,7 +314,7 @@ def serve(
     stack = contextlib.ExitStack()
     try:
         visualizer, url = stack.enter_context(_meshcat_server())
-        _build(visualizer, robot, scene, fps=fps, ghost=ghost, paths=paths, grid=grid)
+        _build(visualizer, robot, scene, fps=fps, ghost=ghost, paths=paths, grid=grid, mesh_files=mesh_files)
     except BaseException:
         stack.close()
         raise
@@ -475,8 +483,8 @@ def _fresh_data(robot: Robot) -> pin.Data:
 
 def _default_camera(center: NDArray[np.float64], radius: float) -> NDArray[np.float64]:
     """A camera that sees a sphere of ``radius`` [m] about ``center``, from CAMERA_DIRECTION."""
-    radius = max(radius, 0.05) + 0.1  # room for the links' thickness
-    distance = 1.15 * radius / np.sin(np.deg2rad(_CAMERA_FOV_DEG) / 2)
+    radius = max(radius, 0.05) + 0.05  # room for the links' thickness
+    distance = radius / np.sin(np.deg2rad(_CAMERA_FOV_DEG) / 2)
     direction = np.asarray(CAMERA_DIRECTION) / np.linalg.norm(CAMERA_DIRECTION)
     return center + distance * direction
 
@@ -586,15 +594,20 @@ def _build(
     ghost: bool,
     paths: bool,
     grid: bool,
+    mesh_files: bool,
 ) -> None:
     """Send the geometry, the paths, the camera and the animation to meshcat."""
     import meshcat.geometry as mg
     import meshcat.transformations as tf
     from meshcat.animation import Animation
 
-    arms = [(_ROBOT_NODE, robot.visual_model, None, scene.actual)]
-    if ghost and robot.visual_model is not None:
-        arms.append((_GHOST_NODE, _ghost_geometry(robot.visual_model), [*GHOST_COLOR, GHOST_OPACITY], scene.desired))
+    arms = []
+    if robot.visual_model is not None:
+        shown = robot.visual_model if mesh_files else _triangles(robot.visual_model, moving_only=False)
+        arms.append((_ROBOT_NODE, shown, None, scene.actual))
+        if ghost:
+            ghost_geometry = _triangles(robot.visual_model, moving_only=True)
+            arms.append((_GHOST_NODE, ghost_geometry, [*GHOST_COLOR, GHOST_OPACITY], scene.desired))
     animation = Animation(default_framerate=fps)
     for root, geometry, color, configurations in arms:
         if geometry is None:
@@ -624,15 +637,24 @@ def _build(
 
 
 def _floor(low: NDArray[np.float64], high: NDArray[np.float64]) -> Any:
-    """A square grid of FLOOR_SPACING under the motion's box (low, high) [m], about the base."""
+    """A square grid of lines FLOOR_SPACING apart under the motion's box (low, high) [m] and the base.
+
+    It lies at z = 0, or just below the motion if the arm reaches lower; its lines fall on
+    multiples of FLOOR_SPACING, so that two of them cross at the base.
+    """
     import meshcat.geometry as mg
 
-    half = FLOOR_SPACING * np.ceil((max(np.abs(low[:2]).max(), np.abs(high[:2]).max()) + 0.2) / FLOOR_SPACING)
+    floor_low, floor_high = np.minimum(low[:2], 0.0), np.maximum(high[:2], 0.0)  # (x, y), the base included
+    half = 0.5 * float(np.max(floor_high - floor_low)) + 2 * FLOOR_SPACING
+    middle = 0.5 * (floor_low + floor_high)
+    start = FLOOR_SPACING * np.floor((middle - half) / FLOOR_SPACING)
+    stop = FLOOR_SPACING * np.ceil((middle + half) / FLOOR_SPACING)
     height = min(0.0, float(low[2]) - 0.05)
-    ticks = np.arange(-half, half + FLOOR_SPACING / 2, FLOOR_SPACING)
     ends = []
-    for tick in ticks:
-        ends += [[tick, -half, height], [tick, half, height], [-half, tick, height], [half, tick, height]]
+    for x in np.arange(start[0], stop[0] + FLOOR_SPACING / 2, FLOOR_SPACING):
+        ends += [[x, start[1], height], [x, stop[1], height]]
+    for y in np.arange(start[1], stop[1] + FLOOR_SPACING / 2, FLOOR_SPACING):
+        ends += [[start[0], y, height], [stop[0], y, height]]
     points = mg.PointsGeometry(np.array(ends, dtype=np.float32).T)
     return mg.LineSegments(points, mg.LineBasicMaterial(color=FLOOR_COLOR, transparent=True, opacity=0.5))
 
@@ -641,14 +663,18 @@ def _floor(low: NDArray[np.float64], high: NDArray[np.float64]) -> Any:
 _REPEAT_FOREVER = float("inf")
 
 
-def _ghost_geometry(visual_model: pin.GeometryModel) -> pin.GeometryModel:
-    """The moving links' geometry, with meshes as Pinocchio's triangles (which can be tinted).
+def _triangles(visual_model: pin.GeometryModel, *, moving_only: bool) -> pin.GeometryModel:
+    """A copy of the geometry whose meshes are the triangles Pinocchio loaded, not their files.
 
-    Parts fixed to the base never differ between the arm and its ghost and are left out.
+    meshcat draws those as plain triangle meshes in the geometry's colour (which the ghost
+    tints), compactly (binary arrays), and whole: meshcat 0.3's Collada loader drops the parts
+    of a file that has several meshes, one of them with several materials (UR5's shoulder and
+    wrists). With ``moving_only``, parts fixed to the base (the same for the arm and its ghost)
+    are left out.
     """
     ghost = pin.GeometryModel()
     for source in visual_model.geometryObjects:
-        if source.parentJoint == 0:
+        if moving_only and source.parentJoint == 0:
             continue
         copy = source.copy()
         if _is_mesh(copy):
@@ -679,12 +705,40 @@ def _load_arm(
     from pinocchio.visualize import MeshcatVisualizer
 
     viewer = MeshcatVisualizer(robot.model, None, geometry)
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), _drawn_behind(color is not None):
         warnings.simplefilter("ignore", UserWarning)  # "no get_image" and similar viewer notes
         viewer.initViewer(viewer=visualizer)
         viewer.loadViewerModel(rootNodeName=root, visual_color=None if color is None else list(color))
     viewer.display(configuration)
     return [viewer.getViewerNodeName(g, pin.GeometryType.VISUAL) for g in geometry.geometryObjects]
+
+
+@contextlib.contextmanager
+def _drawn_behind(active: bool) -> Iterator[None]:
+    """While active, the materials Pinocchio makes are drawn behind surfaces they coincide with.
+
+    Pinocchio builds each material as ``meshcat.geometry.MeshPhongMaterial()``; for the ghost,
+    that class is swapped for one with a polygon offset (and no depth writes, as for any
+    translucent surface). Where the arm is on its desired pose, the arm is then drawn, instead
+    of a flickering mix of the two coincident surfaces.
+    """
+    import meshcat.geometry as mg
+
+    original = mg.MeshPhongMaterial
+    if not active:
+        yield
+        return
+
+    class BehindMaterial(original):  # type: ignore[misc, valid-type]
+        def __init__(self, **options: Any) -> None:
+            options = {"polygonOffset": True, "polygonOffsetFactor": 2.0, "polygonOffsetUnits": 8.0, **options}
+            super().__init__(depthWrite=False, **options)
+
+    mg.MeshPhongMaterial = BehindMaterial
+    try:
+        yield
+    finally:
+        mg.MeshPhongMaterial = original
 
 
 def _add_tracks(
