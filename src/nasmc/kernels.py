@@ -69,7 +69,7 @@ def plain() -> Iterator[None]:
 def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
     if numba is None:
         return function
-    return numba.njit(cache=True, fastmath=False, nogil=True)(function)
+    return numba.njit(cache=True)(function)  # nogil would cost ~50 ns per call
 
 
 @_jit
