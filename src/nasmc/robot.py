@@ -291,6 +291,11 @@ class Robot:
         """
         return self._config(self._check_vector("q", q)).copy()
 
+    @property
+    def has_continuous_joints(self) -> bool:
+        """True when Pinocchio's configuration differs from the joint coordinates (nq > nv)."""
+        return bool(self._continuous)
+
     def configuration_function(self) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
         """An unchecked, allocation-free version of :meth:`configuration`, for inner loops.
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -257,10 +258,17 @@ def _rk4_plain(robot: Robot, h: float) -> Callable[..., float]:
 
 
 def _rk4_compiled(robot: Robot, h: float) -> Callable[..., float]:
-    model, data, config = robot.model, robot.data, robot.configuration_function()
+    model, data = robot.model, robot.data
     aba, stage, finish = pin.aba, kernels.rk4_stage, kernels.rk4_finish
     half = 0.5 * h
     q2, v2, q3, v3, q4, v4 = (np.zeros(robot.ndof) for _ in range(6))
+    if robot.has_continuous_joints:
+        config = robot.configuration_function()
+
+        def evaluate(q: NDArray[np.float64], dq: NDArray[np.float64], u: NDArray[np.float64]) -> Any:
+            return aba(model, data, config(q), dq, u)
+    else:
+        evaluate = functools.partial(aba, model, data)  # q is the configuration: no Python frame
 
     def step(
         q: NDArray[np.float64],
@@ -269,13 +277,13 @@ def _rk4_compiled(robot: Robot, h: float) -> Callable[..., float]:
         q_out: NDArray[np.float64],
         dq_out: NDArray[np.float64],
     ) -> float:
-        a1 = aba(model, data, config(q), dq, u)
+        a1 = evaluate(q, dq, u)
         stage(q, dq, dq, a1, half, q2, v2)
-        a2 = aba(model, data, config(q2), v2, u)
+        a2 = evaluate(q2, v2, u)
         stage(q, dq, v2, a2, half, q3, v3)
-        a3 = aba(model, data, config(q3), v3, u)
+        a3 = evaluate(q3, v3, u)
         stage(q, dq, v3, a3, h, q4, v4)
-        a4 = aba(model, data, config(q4), v4, u)
+        a4 = evaluate(q4, v4, u)
         return finish(q, dq, v2, v3, v4, a1, a2, a3, a4, h, q_out, dq_out)
 
     return step

@@ -99,6 +99,7 @@ class AdaptiveSlidingMode(Controller):
         self._gain = np.zeros(count)
         self._model, self._data = robot.model, robot.model.createData()
         self._configuration = robot.configuration_function()
+        self._continuous = robot.has_continuous_joints
 
     def _initial_estimate(self, theta0: npt.ArrayLike | None, count: int) -> NDArray[np.float64]:
         if theta0 is None:
@@ -186,7 +187,7 @@ class AdaptiveSlidingMode(Controller):
             q, dq, q_d, dq_d, ddq_d, self.sigma, self._first_velocity, self._second_velocity, self._ddq_r, eta
         )
         model, data = self._model, self._data
-        configuration = self._configuration(q)
+        configuration = self._configuration(q) if self._continuous else q
         first = pin.computeJointTorqueRegressor(model, data, configuration, self._first_velocity, self._ddq_r)
         second = pin.computeJointTorqueRegressor(model, data, configuration, self._second_velocity, self._ddq_r)
         if period != self._period:
