@@ -19,8 +19,10 @@ import shutil
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import time
+import urllib.request
 from functools import cache
 from pathlib import Path
 
@@ -30,7 +32,7 @@ import pytest
 import nasmc
 from nasmc import animation, paper
 from nasmc.cli import main
-from nasmc.errors import DimensionError, OutputExistsError, RobotNotFoundError
+from nasmc.errors import AnimationError, DimensionError, OutputExistsError, RobotNotFoundError
 
 # ---------------------------------------------------------------------------- runs
 UR5_POSE = np.array([0.0, -1.2, 1.4, -1.7, -1.57, 0.0])
@@ -227,6 +229,13 @@ def test_the_server_is_gone_once_the_file_is_written(tmp_path, server_spy):
     assert refuses_connections(port_of(zmq_url))
 
 
+def test_a_server_that_does_not_start_is_a_clear_error(tmp_path, monkeypatch):
+    monkeypatch.setattr(animation, "_SERVER_SCRIPT", "raise SystemExit('address already in use')")
+    with pytest.raises(AnimationError, match=r"server exited with status 1 \(address already in use\)"):
+        animation.animate(two_link_run(), tmp_path / "run.html")
+    assert not (tmp_path / "run.html").exists()
+
+
 def listening_addresses(port: int) -> set[str]:
     """Local addresses of the sockets listening on a TCP port, from /proc/net/tcp{,6}."""
     found = set()
@@ -364,6 +373,33 @@ def test_cli_robot_option_animates_a_result_without_one(tmp_path):
     out = tmp_path / "run.html"
     assert main(["animate", str(orphan(tmp_path)), "--robot", "two_link", "-o", str(out)]) == 0
     assert commands_of(out)
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGKILL])
+def test_cli_live_viewer_serves_until_stopped_and_leaves_no_server(saved, stop):
+    command = [sys.executable, "-m", "nasmc.cli", "animate", str(saved), "--live"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = process.stdout.readline()
+        found = re.search(r"live viewer: (http://127\.0\.0\.1:(\d+)/static/)", line)
+        assert found, (line, process.stderr.read() if process.poll() is not None else "")
+        without_proxies = urllib.request.build_opener(urllib.request.ProxyHandler({}))
+        with without_proxies.open(found.group(1)) as page:
+            assert b"MeshCat" in page.read()
+        process.send_signal(stop)  # Ctrl-C; or killed outright, when nothing of nasmc can clean up
+        status = process.wait(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    if stop == signal.SIGINT:
+        assert status == 0
+        assert process.stderr.read() == ""
+    port = int(found.group(2))
+    give_up = time.monotonic() + 30  # the server notices its parent is gone when its stdin closes
+    while not refuses_connections(port) and time.monotonic() < give_up:
+        time.sleep(0.1)
+    assert refuses_connections(port)
 
 
 def write(path: Path, data: bytes) -> Path:

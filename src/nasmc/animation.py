@@ -89,10 +89,23 @@ _PATHS_NODE = "paths"
 _FLOOR_NODE = "floor"
 _AXES_NODE = "base_axes"
 
-# Runs meshcat's server with its web server bound to 127.0.0.1 (its zmq socket already is).
+# Runs meshcat's server with its web server bound to 127.0.0.1 (its zmq socket already is), and
+# exits when its standard input closes: when nasmc closes it, or ends in any way.
 _SERVER_SCRIPT = """
+import os
+import sys
+import threading
+
 import tornado.web
 from meshcat.servers import zmqserver
+
+
+def _exit_with_parent():
+    sys.stdin.buffer.read()
+    os._exit(0)
+
+
+threading.Thread(target=_exit_with_parent, daemon=True).start()
 
 _listen = tornado.web.Application.listen
 
@@ -247,7 +260,7 @@ def animate(
     scene = _plan(result, robot, fps=fps, end_effector=end_effector, camera=camera)
     with _meshcat_server() as (visualizer, _):
         _build(visualizer, robot, scene, fps=fps, ghost=ghost, paths=paths, grid=grid, mesh_files=mesh_files)
-        html = _request_scene(visualizer)
+        html = visualizer.static_html()  # the page with the whole scene, from the server
     page = _repack(html, compress=compress)
     atomic_write(path, lambda handle: handle.write(page))
     return path
@@ -498,7 +511,8 @@ def _meshcat_server() -> Iterator[tuple[meshcat.Visualizer, str]]:
         The visualizer and the server's web address.
 
     Raises:
-        AnimationError: The server did not start within SERVER_TIMEOUT.
+        AnimationError: The server did not start, or did not answer a request, within
+            SERVER_TIMEOUT.
     """
     _import_quietly()
     import meshcat
@@ -508,7 +522,7 @@ def _meshcat_server() -> Iterator[tuple[meshcat.Visualizer, str]]:
     with tempfile.TemporaryFile() as errors:
         process = subprocess.Popen(
             [sys.executable, "-u", "-c", _SERVER_SCRIPT],
-            stdin=subprocess.DEVNULL,
+            stdin=subprocess.PIPE,  # the server exits when this closes, even if nasmc is killed
             stdout=subprocess.PIPE,
             stderr=errors,
             start_new_session=True,
@@ -526,13 +540,18 @@ def _meshcat_server() -> Iterator[tuple[meshcat.Visualizer, str]]:
             socket.setsockopt(zmq.SNDTIMEO, int(1000 * SERVER_TIMEOUT))
             socket.setsockopt(zmq.LINGER, 0)
             yield visualizer, web_url
+        except zmq.error.Again:
+            raise AnimationError(
+                f"meshcat's server did not answer within {SERVER_TIMEOUT:g} s; try again (the machine may be busy)"
+            ) from None
         finally:
             if visualizer is not None:
                 visualizer.window.zmq_socket.close(linger=0)
             process.kill()
             process.wait()
-            if process.stdout is not None:
-                process.stdout.close()
+            for pipe in (process.stdin, process.stdout):
+                if pipe is not None:
+                    pipe.close()
 
 
 def _import_quietly() -> None:
@@ -562,27 +581,17 @@ def _server_addresses(process: subprocess.Popen, errors: Any) -> tuple[str, str]
     reader.join(SERVER_TIMEOUT)
     found = dict(line.split("=", 1) for line in lines if "=" in line)
     if "zmq_url" not in found or "web_url" not in found:
+        exited = process.poll()
         process.kill()
         process.wait()
         errors.seek(0)
-        detail = errors.read().decode("utf-8", "replace").strip().splitlines()[-1:] or ["no output"]
+        last = errors.read().decode("utf-8", "replace").strip().splitlines()[-1:] or ["no message"]
+        what = f"exited with status {exited}" if exited is not None else f"did not start within {SERVER_TIMEOUT:g} s"
         raise AnimationError(
-            f"meshcat's server did not start within {SERVER_TIMEOUT:g} s ({detail[0]}); "
-            "check that meshcat is installed (`pip install meshcat`) and that ports 6000/7000+ on 127.0.0.1 are free"
+            f"meshcat's server {what} ({last[0]}); check that meshcat is installed "
+            "(`pip install meshcat`) and that ports from 6000 and 7000 up on 127.0.0.1 are free"
         )
     return found["zmq_url"], found["web_url"]
-
-
-def _request_scene(visualizer: meshcat.Visualizer) -> str:
-    """The whole page from the server (``static_html``), or a clear error if it does not answer."""
-    import zmq
-
-    try:
-        return visualizer.static_html()
-    except zmq.error.Again:
-        raise AnimationError(
-            f"meshcat's server did not send the scene within {SERVER_TIMEOUT:g} s; try again, or a shorter run"
-        ) from None
 
 
 def _build(
