@@ -126,7 +126,10 @@ class OutputExistsError(NasmcError):
     def __init__(self, paths: list[str]) -> None:
         self.paths = list(paths)
         shown = ", ".join(self.paths[:3]) + (" ..." if len(self.paths) > 3 else "")
-        super().__init__(f"{shown} already exist(s); choose another --out folder or pass --force to overwrite")
+        super().__init__(
+            f"{shown} already exist(s) and would be overwritten; choose another output path "
+            "(--out / -o), or pass --force (force=True in Python) to overwrite"
+        )
 
 
 class RobotNotFoundError(NasmcError):
