@@ -4,12 +4,13 @@
 its class, from the simplest baseline to the paper's law.
 """
 
-from .adaptive_sliding_mode import SWITCHING_FUNCTIONS, AdaptiveSlidingMode
+from .adaptive_sliding_mode import AdaptiveSlidingMode
 from .base import Controller, gain_vector
 from .computed_torque import ComputedTorque
 from .pd_gravity import PDGravity
 from .sliding_mode import SlidingMode
 from .slotine_li import SlotineLi
+from .switching import SWITCHING_FUNCTIONS, switching_function
 
 #: Every control law by its ``name``: the baselines first, the paper's law last.
 CONTROLLERS: dict[str, type[Controller]] = {
@@ -26,4 +27,5 @@ __all__ = [
     "SlidingMode",
     "SlotineLi",
     "gain_vector",
+    "switching_function",
 ]

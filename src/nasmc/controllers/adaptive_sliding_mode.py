@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
@@ -13,8 +11,7 @@ from .. import kernels
 from ..errors import DimensionError, NonFiniteError, ParameterError
 from ..robot import Robot
 from .base import Controller, gain_vector
-
-SWITCHING_FUNCTIONS = ("sign", "sat", "tanh")
+from .switching import switching_function
 
 
 class AdaptiveSlidingMode(Controller):
@@ -65,16 +62,8 @@ class AdaptiveSlidingMode(Controller):
         self.K1 = gain_vector("K1", K1, n)
         self.K2 = gain_vector("K2", K2, n, allow_zero=True)
         self.sigma = gain_vector("sigma", sigma, n)
-        if switching not in SWITCHING_FUNCTIONS:
-            raise ParameterError("switching", switching, f"use one of {', '.join(SWITCHING_FUNCTIONS)}")
-        if switching == "sign":
-            if boundary is not None:
-                raise ParameterError("boundary", boundary, 'only "sat" and "tanh" switching take a boundary')
-        elif boundary is None or not (np.isfinite(boundary) and boundary > 0):
-            raise ParameterError("boundary", boundary, f'"{switching}" switching needs a positive boundary width')
+        self._switch, self.boundary = switching_function(switching, boundary)
         self.switching = switching
-        self.boundary = None if boundary is None else float(boundary)
-        self._switch = _switching_function(switching, self.boundary)
         if parameters not in ("standard", "base"):
             raise ParameterError("parameters", parameters, 'use "standard" or "base"')
         self.parameters = parameters
@@ -245,12 +234,3 @@ class AdaptiveSlidingMode(Controller):
         """Largest eigenvalue of M(q)⁻¹ K1, the fastest decay rate of η [1/s]."""
         mass = self.robot.mass_matrix(q)
         return float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(mass, np.diag(self.K1))))))
-
-
-def _switching_function(kind: str, boundary: float | None) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
-    if kind == "sign":
-        return np.sign
-    width = float(boundary)  # type: ignore[arg-type]
-    if kind == "sat":
-        return lambda eta: np.clip(eta / width, -1.0, 1.0)
-    return lambda eta: np.tanh(eta / width)

@@ -7,10 +7,9 @@ import numpy.typing as npt
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ..errors import ParameterError
 from ..robot import Robot
-from .adaptive_sliding_mode import SWITCHING_FUNCTIONS, _switching_function
 from .base import Controller, gain_vector
+from .switching import switching_function
 
 
 class SlidingMode(Controller):
@@ -56,16 +55,8 @@ class SlidingMode(Controller):
         self.K1 = gain_vector("K1", K1, n)
         self.K2 = gain_vector("K2", K2, n, allow_zero=True)
         self.sigma = gain_vector("sigma", sigma, n)
-        if switching not in SWITCHING_FUNCTIONS:
-            raise ParameterError("switching", switching, f"use one of {', '.join(SWITCHING_FUNCTIONS)}")
-        if switching == "sign":
-            if boundary is not None:
-                raise ParameterError("boundary", boundary, 'only "sat" and "tanh" switching take a boundary')
-        elif boundary is None or not (np.isfinite(boundary) and boundary > 0):
-            raise ParameterError("boundary", boundary, f'"{switching}" switching needs a positive boundary width')
+        self._switch, self.boundary = switching_function(switching, boundary)
         self.switching = switching
-        self.boundary = None if boundary is None else float(boundary)
-        self._switch = _switching_function(switching, self.boundary)
         self._eta = np.zeros(n)
 
     def reset(self) -> None:
