@@ -10,11 +10,15 @@ import warnings
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from .base_parameters import BaseParameters
 
 from .errors import DimensionError, ModelError, NonFiniteError, ParameterError, UnknownNameError
 from .urdf import check_model, load_urdf_model
@@ -95,6 +99,7 @@ class Robot:
             [model.joints[j].idx_v for j in range(1, model.njoints) if model.joints[j].nq == 1], dtype=int
         )
         self._configuration = np.zeros(model.nq)
+        self._base_parameters: dict[tuple[int, int, float], BaseParameters] = {}
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -187,13 +192,15 @@ class Robot:
         model = pin.Model(self._model)
         for body in range(self.body_count):
             model.inertias[body + 1] = pin.Inertia.FromDynamicParameters(theta[10 * body : 10 * body + 10])
-        return Robot(
+        robot = Robot(
             model,
             self.visual_model,
             name=self.name,
             urdf_path=self.urdf_path,
             package_dirs=self.package_dirs,
         )
+        robot._base_parameters = self._base_parameters  # same kinematics, same base parameters
+        return robot
 
     # ------------------------------------------------------------------ description
     @property
@@ -398,14 +405,18 @@ class Robot:
         result += w2 * second
         return result
 
-    def base_parameters(self, samples: int = 40, seed: int = 0, tolerance: float = 1e-8):
+    def base_parameters(self, samples: int = 40, seed: int = 0, tolerance: float = 1e-8) -> BaseParameters:
         """The identifiable (base) parameter combinations, found by pivoted QR.
 
-        See :func:`nasmc.base_parameters.base_parameters`.
+        See :func:`nasmc.base_parameters.base_parameters`. They depend on the kinematics only, so
+        the result is computed once per robot (and shared with its :meth:`with_parameters` copies).
         """
         from .base_parameters import base_parameters
 
-        return base_parameters(self, samples=samples, seed=seed, tolerance=tolerance)
+        key = (samples, seed, tolerance)
+        if key not in self._base_parameters:
+            self._base_parameters[key] = base_parameters(self, samples=samples, seed=seed, tolerance=tolerance)
+        return self._base_parameters[key]
 
     def random_state(self, rng: np.random.Generator, scale: float = 1.0) -> tuple[NDArray[np.float64], ...]:
         """A random (q, dq, ddq) inside the position limits, for tests and identification.
