@@ -58,3 +58,21 @@ def test_console_script_runs_in_a_subprocess():
 def test_examples_lists_the_robots(capsys):
     assert main(["examples", "--json"]) == 0
     assert {"two_link", "ur5", "panda"} <= set(json.loads(capsys.readouterr().out))
+
+
+def test_strict_turns_nasmc_warnings_into_one_line_errors(tmp_path, capsys):
+    """A URDF whose link breaks the triangle inequality loads with a warning, or fails with --strict."""
+    from nasmc.catalog import two_link_urdf
+
+    text = two_link_urdf().read_text().replace(
+        '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
+        '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"/>',
+        1,
+    )
+    path = tmp_path / "odd.urdf"
+    path.write_text(text)
+    assert main(["check-skew", str(path), "--samples", "3"]) == 0
+    assert "nasmc: warning:" in capsys.readouterr().err
+    assert main(["--strict", "check-skew", str(path), "--samples", "3"]) == 2
+    err = capsys.readouterr().err
+    assert "triangle inequality" in err and len(err.strip().splitlines()) == 1

@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 from .catalog import EXAMPLES, examples, resolve_robot
-from .errors import NasmcError
+from .errors import NasmcError, NasmcWarning
 from .skew import check_skew_symmetry
 
 if TYPE_CHECKING:
@@ -277,6 +277,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="Adaptive sliding-mode trajectory control of robot manipulators on Pinocchio.",
     )
     parser.add_argument("--version", action="version", version=f"nasmc {__version__}")
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="treat nasmc's warnings (start outside the joint limits, odd inertias, missing meshes) as errors",
+    )
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (help_text, add_arguments, _) in COMMANDS.items():
         add_arguments(commands.add_parser(name, help=help_text, description=help_text))
@@ -298,9 +303,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("default")
+            if args.strict:
+                warnings.simplefilter("error", NasmcWarning)
             warnings.showwarning = _show_warning
             return run(args)
-    except NasmcError as error:
+    except (NasmcError, NasmcWarning) as error:
         print(f"nasmc {args.command}: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -11,6 +11,13 @@ class NasmcError(Exception):
     """Root of every error nasmc raises on bad input or an impossible request."""
 
 
+class NasmcWarning(UserWarning):
+    """Root of nasmc's warnings: something suspicious that still lets the work go on.
+
+    ``nasmc --strict`` (or ``warnings.simplefilter("error", nasmc.NasmcWarning)``) makes them errors.
+    """
+
+
 class URDFError(NasmcError):
     """A URDF file is missing, malformed or describes something nasmc cannot use.
 

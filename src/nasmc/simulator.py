@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from . import kernels
 from .controllers.base import Controller
 from .disturbances import Disturbance
-from .errors import DimensionError, ParameterError, SimulationError
+from .errors import DimensionError, NasmcWarning, ParameterError, SimulationError
 from .references import Reference
 from .result import Result
 from .robot import Robot, as_array
@@ -328,7 +328,7 @@ def _check_start(robot: Robot, q0: NDArray[np.float64], strict: bool) -> None:
     warnings.warn(message + " (pass strict=True to refuse it)", JointLimitWarning, stacklevel=3)
 
 
-class JointLimitWarning(UserWarning):
+class JointLimitWarning(NasmcWarning):
     """The initial state is outside the URDF's joint limits."""
 
 

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .errors import ModelError, URDFError
+from .errors import ModelError, NasmcWarning, URDFError
 
 #: Joint types of the URDF specification.
 URDF_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
@@ -55,11 +55,11 @@ _LEADING_SPACE = " \t\n\r\v\f"
 _VERSION = re.compile(r"\s*0*1\.[0-9]+")
 
 
-class InertiaWarning(UserWarning):
+class InertiaWarning(NasmcWarning):
     """A link's inertia breaks the triangle inequality: no rigid body has it, but the dynamics compute."""
 
 
-class MissingMeshWarning(UserWarning):
+class MissingMeshWarning(NasmcWarning):
     """A mesh of the URDF's visual geometry could not be found; the robot has no visuals."""
 
 
