@@ -55,7 +55,8 @@ from numpy.typing import NDArray
 
 from .errors import AnimationError, NonFiniteError, ParameterError, RobotNotFoundError, UnknownNameError
 from .output import atomic_write, check_writable
-from .robot import Robot, as_array
+from .robot import Robot
+from .validation import as_array
 
 if TYPE_CHECKING:
     import meshcat

@@ -13,6 +13,7 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from .errors import DimensionError, NonFiniteError, ParameterError
+from .validation import per_joint
 
 
 class Reference(ABC):
@@ -75,11 +76,11 @@ class Sinusoid(Reference):
             "decay": decay,
         }
         n = max(np.size(value) for value in values.values())  # scalars apply to every joint
-        self.amplitude = _per_joint("amplitude", amplitude, n)
-        self.angular_frequency = _per_joint("angular_frequency", angular_frequency, n)
-        self.phase = _per_joint("phase", phase, n)
-        self.offset = _per_joint("offset", offset, n)
-        self.decay = _per_joint("decay", decay, n)
+        self.amplitude = per_joint("amplitude", amplitude, n)
+        self.angular_frequency = per_joint("angular_frequency", angular_frequency, n)
+        self.phase = per_joint("phase", phase, n)
+        self.offset = per_joint("offset", offset, n)
+        self.decay = per_joint("decay", decay, n)
         if np.any(self.decay < 0):
             raise ParameterError("decay", self.decay.tolist(), "a decay rate is >= 0 [1/s] (a negative one grows)")
 
@@ -200,11 +201,3 @@ def _finite(argument: str, value: npt.ArrayLike) -> NDArray[np.float64]:
         raise NonFiniteError(argument)
     return array
 
-
-def _per_joint(argument: str, value: npt.ArrayLike, n: int) -> NDArray[np.float64]:
-    array = _finite(argument, value)
-    if array.ndim == 0:
-        return np.full(n, float(array))
-    if array.shape != (n,):
-        raise DimensionError(argument, (n,), array.shape, "give a scalar or one value per joint")
-    return array

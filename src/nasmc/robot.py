@@ -20,8 +20,9 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     from .base_parameters import BaseParameters
 
-from .errors import DimensionError, ModelError, NonFiniteError, ParameterError, UnknownNameError
+from .errors import ModelError, ParameterError, UnknownNameError
 from .urdf import check_model, load_urdf_model
+from .validation import as_array, finite_number
 
 #: Names of the ten standard inertial parameters of one body, in
 #: ``pinocchio.Inertia.toDynamicParameters`` order (moments about the joint frame).
@@ -134,7 +135,7 @@ class Robot:
             ModelError: The arm has a floating base, an unsupported joint or no degree of freedom.
             UnknownNameError: A locked joint does not exist.
         """
-        gravity = _finite_scalar("gravity", gravity)
+        gravity = finite_number("gravity", gravity)
         if gravity < 0:
             raise ParameterError("gravity", gravity, "it is a magnitude along -z; pass a value >= 0")
         model, visual_model, dirs = load_urdf_model(path, package_dirs)
@@ -446,44 +447,6 @@ def _identity(q: NDArray[np.float64]) -> NDArray[np.float64]:
     return q
 
 
-def as_array(argument: str, value: npt.ArrayLike, shape: tuple[int, ...], hint: str = "") -> NDArray[np.float64]:
-    """Convert to a float array of a given shape, or raise a clear error.
-
-    Args:
-        argument: The argument's name, for the message.
-        value: What the user passed.
-        shape: The required shape.
-        hint: A hint appended to the message on a wrong shape.
-
-    Returns:
-        The array (a view where no conversion was needed).
-
-    Raises:
-        DimensionError: Wrong shape.
-        NonFiniteError: NaN or infinity.
-        ParameterError: Not numbers.
-    """
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise ParameterError(argument, value, f"expected numbers ({error})") from None
-    if array.shape != shape:
-        raise DimensionError(argument, shape, array.shape, hint)
-    if not np.all(np.isfinite(array)):
-        raise NonFiniteError(argument)
-    return array
-
-
-def _finite_scalar(argument: str, value: object) -> float:
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ParameterError(argument, value, "expected a number") from None
-    if not np.isfinite(number):
-        raise NonFiniteError(argument)
-    return number
-
-
 def _check_model(model: pin.Model, name: str) -> None:
     if model.nv == 0:
         raise ModelError(f"{name} has no degree of freedom: every joint is fixed (or locked); unlock a joint")
@@ -539,7 +502,7 @@ def _lock_joints(
         j = model.getJointId(joint)
         if model.joints[j].nq != 1:
             raise ModelError(f"cannot lock {joint!r} at {value}: only 1-DOF non-continuous joints can be locked")
-        reference[model.joints[j].idx_q] = _finite_scalar(f"locked position of {joint}", value)
+        reference[model.joints[j].idx_q] = finite_number(f"locked position of {joint}", value)
         ids.append(j)
     if visual_model is None:
         return pin.buildReducedModel(model, ids, reference), None

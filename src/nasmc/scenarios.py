@@ -66,6 +66,7 @@ from .errors import ParameterError, UnknownNameError
 from .references import Reference, Sinusoid
 from .robot import Robot
 from .uncertainty import scaled_inertia, with_payload
+from .validation import per_joint, positive_number
 
 #: Scenario kinds: ``"uncertain"`` (mass error, payload, vibration) or ``"nominal"`` (the plant
 #: is the model, nothing disturbs it).
@@ -181,9 +182,9 @@ class Scenario:
         """The same scenario with another duration or control rate (the gains are kept)."""
         changes: dict[str, Any] = {}
         if duration is not None:
-            changes["duration"] = _positive("duration", duration)
+            changes["duration"] = positive_number("duration", duration)
         if control_rate is not None:
-            changes["control_rate"] = _positive("control_rate", control_rate)
+            changes["control_rate"] = positive_number("control_rate", control_rate)
         return _replace(self, **changes)
 
     def describe(self) -> str:
@@ -281,8 +282,8 @@ def paper_scenario(
     divided by M_ii at q = 0 (0.664 and 0.1 kg·m²) for computed torque.
     """
     model = robot if robot is not None else paper.robot()
-    duration = paper.DURATION if duration is None else _positive("duration", duration)
-    rate = paper.CONTROL_RATE if control_rate is None else _positive("control_rate", control_rate)
+    duration = paper.DURATION if duration is None else positive_number("duration", duration)
+    rate = paper.CONTROL_RATE if control_rate is None else positive_number("control_rate", control_rate)
     k1 = np.array(paper.GAINS["K1"])
     k2 = np.array(paper.GAINS["K2"])
     sigma = np.array(paper.GAINS["sigma"])
@@ -411,8 +412,8 @@ def derive_scenario(
     Returns:
         The scenario.
     """
-    duration = 10.0 if duration is None else _positive("duration", duration)
-    rate = 1000.0 if control_rate is None else _positive("control_rate", control_rate)
+    duration = 10.0 if duration is None else positive_number("duration", duration)
+    rate = 1000.0 if control_rate is None else positive_number("control_rate", control_rate)
     reference = derived_reference(robot, centre=decoupled_centre(robot)) if reference is None else reference
     feedback, notes = feedback_gains(robot, reference, rate, bandwidth=bandwidth, duration=max(duration, 8.0))
     omega = 2.0 * np.pi * feedback["bandwidth_hz"]
@@ -503,10 +504,10 @@ def derived_reference(
     lower, upper = np.where(bounded, limits.lower, -np.pi), np.where(bounded, limits.upper, np.pi)
     middle = np.where(bounded, 0.5 * (lower + upper), 0.0)
     half_range = 0.5 * (upper - lower)
-    c = middle if centre is None else _vector("centre", centre, n)
+    c = middle if centre is None else per_joint("centre", centre, n)
     if np.any(bounded & ((c < limits.lower) | (c > limits.upper))):
         raise ParameterError("centre", c.tolist(), "the reference's centre must lie inside the joint limits")
-    a = np.minimum(0.25 * half_range, 1.0) if amplitude is None else np.abs(_vector("amplitude", amplitude, n))
+    a = np.minimum(0.25 * half_range, 1.0) if amplitude is None else np.abs(per_joint("amplitude", amplitude, n))
     frequency = 2.0 * np.pi / 8.0 * (1.0 + 0.25 * np.arange(n))
     a = np.minimum(a, 0.5 * limits.velocity / frequency)
     room = np.where(bounded, np.minimum(c - limits.lower, limits.upper - c), np.inf)
@@ -597,8 +598,8 @@ def feedback_gains(
     Raises:
         ParameterError: A bandwidth above rate / 50 or not positive.
     """
-    rate = _positive("control_rate", control_rate)
-    requested = BANDWIDTH_FRACTION * rate if bandwidth is None else _positive("bandwidth", bandwidth)
+    rate = positive_number("control_rate", control_rate)
+    requested = BANDWIDTH_FRACTION * rate if bandwidth is None else positive_number("bandwidth", bandwidth)
     if requested > MAX_BANDWIDTH_FRACTION * rate * (1 + 1e-12):
         raise ParameterError(
             "bandwidth",
@@ -670,7 +671,7 @@ def adaptation_gains(
         energy += np.sum(regressor**2 / k1[:, None], axis=0)
     energy /= times.shape[0]
     energy = np.maximum(energy, 0.01 * energy.max())
-    return _positive("rate", rate) / energy
+    return positive_number("rate", rate) / energy
 
 
 # ---------------------------------------------------------------------------------------- helpers
@@ -690,25 +691,6 @@ def _vibration_std(robot: Robot, reference: Reference, duration: float) -> NDArr
     q, dq, ddq = reference.evaluate(np.linspace(0.0, duration, 200))
     ideal = np.array([robot.inverse_dynamics(a, b, c) for a, b, c in zip(q, dq, ddq, strict=True)])
     return np.maximum(VIBRATION_TORQUE_FRACTION * np.abs(ideal).max(axis=0), VIBRATION_FLOOR)
-
-
-def _vector(argument: str, value: npt.ArrayLike, n: int) -> NDArray[np.float64]:
-    from .robot import as_array
-
-    array = np.asarray(value, dtype=float)
-    if array.ndim == 0:
-        array = np.full(n, float(array))
-    return as_array(argument, array, (n,), hint="one value per joint").copy()
-
-
-def _positive(argument: str, value: object) -> float:
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ParameterError(argument, value, "expected a number") from None
-    if not (np.isfinite(number) and number > 0):
-        raise ParameterError(argument, value, "must be a positive, finite number")
-    return number
 
 
 def _replace(base: Scenario, **changes: Any) -> Scenario:

@@ -13,7 +13,8 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
-from .errors import DimensionError, NonFiniteError, ParameterError
+from .errors import NonFiniteError, ParameterError
+from .validation import per_joint
 
 
 @dataclass(frozen=True)
@@ -54,15 +55,15 @@ class Sensor:
     def noise(self, steps: int, ndof: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The noise added at each step, each of shape (steps, ndof) [rad, rad/s]."""
         rng = np.random.default_rng(self.seed)
-        position = _per_joint("position_noise", self.position_noise, ndof)
-        velocity = _per_joint("velocity_noise", self.velocity_noise, ndof)
+        position = per_joint("position_noise", self.position_noise, ndof)
+        velocity = per_joint("velocity_noise", self.velocity_noise, ndof)
         return rng.standard_normal((steps, ndof)) * position, rng.standard_normal((steps, ndof)) * velocity
 
     def resolution(self, ndof: int) -> NDArray[np.float64] | None:
         """The quantisation step per joint [rad], or None."""
         if self.encoder_resolution is None:
             return None
-        return _per_joint("encoder_resolution", self.encoder_resolution, ndof)
+        return per_joint("encoder_resolution", self.encoder_resolution, ndof)
 
     def settings(self) -> dict[str, object]:
         """The sensor as JSON-ready values."""
@@ -78,11 +79,3 @@ class Sensor:
             "seed": int(self.seed),
         }
 
-
-def _per_joint(argument: str, value: npt.ArrayLike, ndof: int) -> NDArray[np.float64]:
-    array = np.asarray(value, dtype=float)
-    if array.ndim == 0:
-        return np.full(ndof, float(array))
-    if array.shape != (ndof,):
-        raise DimensionError(argument, (ndof,), array.shape, "give one value for all joints or one per joint")
-    return array

@@ -19,8 +19,9 @@ from .disturbances import Disturbance
 from .errors import DimensionError, NasmcWarning, ParameterError, SimulationError
 from .references import Reference
 from .result import Result
-from .robot import Robot, as_array
+from .robot import Robot
 from .sensing import Sensor
+from .validation import as_array, positive_number
 
 #: Largest memory a run's arrays may take [GB]; beyond it simulate refuses the run.
 MAX_RESULT_GB = 8.0
@@ -88,8 +89,8 @@ def simulate(
     """
     n = robot.ndof
     _check_inputs(robot, controller, reference, disturbance)
-    duration = _positive("duration", duration)
-    control_rate = _positive("control_rate", control_rate)
+    duration = positive_number("duration", duration)
+    control_rate = positive_number("control_rate", control_rate)
     if not isinstance(substeps, int | np.integer) or substeps < 1:
         raise ParameterError("substeps", substeps, "use an integer >= 1 (RK4 steps per control period)")
     steps = round(duration * control_rate)
@@ -382,21 +383,9 @@ def _plant_changes(
     return sorted(steps, key=lambda item: item[0])
 
 
-def _positive(argument: str, value: object) -> float:
-    if isinstance(value, bool | np.bool_):
-        raise ParameterError(argument, value, "expected a number, not a boolean")
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ParameterError(argument, value, "expected a number") from None
-    if not (np.isfinite(number) and number > 0):
-        raise ParameterError(argument, value, "must be a positive, finite number")
-    return number
-
-
 def _velocity_bound(robot: Robot, bound: float | None) -> float:
     if bound is not None:
-        return _positive("velocity_bound", bound)
+        return positive_number("velocity_bound", bound)
     limits = robot.limits.velocity
     finite = limits[np.isfinite(limits)]
     return float(100.0 * finite.max()) if finite.size else 1000.0
