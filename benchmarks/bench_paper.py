@@ -27,8 +27,10 @@ def main() -> None:
         walls.append(time.perf_counter() - start)
         per_call.append(result.meta["timing"]["median_us_per_call"])
     wall = statistics.median(walls)
-    print(f"paper run, {args.duration:g} s at 10 kHz: median wall time {wall:.3f} s over {args.repeat} runs "
-          f"({args.duration / wall:.2f}× real time, {wall / result.steps * 1e6:.2f} µs per step)")
+    print(
+        f"paper run, {args.duration:g} s at 10 kHz: median wall time {wall:.3f} s over {args.repeat} runs "
+        f"({args.duration / wall:.2f}× real time, {wall / result.steps * 1e6:.2f} µs per step)"
+    )
     print(f"controller: median {statistics.median(per_call):.2f} µs per call (the paper's Table 3: 6.2 µs)")
 
 

@@ -58,10 +58,18 @@ def reference(t):
     a1, a2 = np.deg2rad(114.95), np.deg2rad(85.94)
     e = np.exp(-0.03 * t)
     q = np.array([a1 * np.sin(1.5 * t) * e, a2 * np.cos(2 * t) * e])
-    dq = np.array([a1 * e * (1.5 * np.cos(1.5 * t) - 0.03 * np.sin(1.5 * t)),
-                   a2 * e * (-2 * np.sin(2 * t) - 0.03 * np.cos(2 * t))])
-    ddq = np.array([a1 * e * ((0.03**2 - 1.5**2) * np.sin(1.5 * t) - 2 * 0.03 * 1.5 * np.cos(1.5 * t)),
-                    a2 * e * ((0.03**2 - 4) * np.cos(2 * t) + 2 * 0.03 * 2 * np.sin(2 * t))])
+    dq = np.array(
+        [
+            a1 * e * (1.5 * np.cos(1.5 * t) - 0.03 * np.sin(1.5 * t)),
+            a2 * e * (-2 * np.sin(2 * t) - 0.03 * np.cos(2 * t)),
+        ]
+    )
+    ddq = np.array(
+        [
+            a1 * e * ((0.03**2 - 1.5**2) * np.sin(1.5 * t) - 2 * 0.03 * 1.5 * np.cos(1.5 * t)),
+            a2 * e * ((0.03**2 - 4) * np.cos(2 * t) + 2 * 0.03 * 2 * np.sin(2 * t)),
+        ]
+    )
     return q, dq, ddq
 
 

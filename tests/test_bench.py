@@ -37,8 +37,9 @@ def test_port_trajectory_matches_nasmc_with_the_exact_model(two_link):
     disturbance = paper.disturbance(3).torque(np.arange(steps) / paper.CONTROL_RATE)
     q_port, tau_port, _ = port.simulate(duration, paper.CONTROL_RATE, disturbance, port.TRUE_PARAMETERS, 0.0)
     controller = paper.controller(two_link, theta0=two_link.parameters, Lambda=0.0)
-    ours = nasmc.simulate(two_link, controller, paper.reference(), duration, paper.CONTROL_RATE,
-                          paper.disturbance(3), dq0=np.zeros(2))
+    ours = nasmc.simulate(
+        two_link, controller, paper.reference(), duration, paper.CONTROL_RATE, paper.disturbance(3), dq0=np.zeros(2)
+    )
     np.testing.assert_allclose(q_port, ours.q, atol=1e-9)
     np.testing.assert_allclose(tau_port, ours.tau, atol=1e-7)
 

@@ -64,10 +64,14 @@ def test_strict_turns_nasmc_warnings_into_one_line_errors(tmp_path, capsys):
     """A URDF whose link breaks the triangle inequality loads with a warning, or fails with --strict."""
     from nasmc.catalog import two_link_urdf
 
-    text = two_link_urdf().read_text().replace(
-        '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
-        '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"/>',
-        1,
+    text = (
+        two_link_urdf()
+        .read_text()
+        .replace(
+            '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
+            '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"/>',
+            1,
+        )
     )
     path = tmp_path / "odd.urdf"
     path.write_text(text)

@@ -78,7 +78,6 @@ def test_zero_order_hold(two_link):
     np.testing.assert_allclose(result.tau, [torques[1], torques[2], torques[3]])
     x = np.concatenate([q0, np.zeros(2)])
     for k in (1, 2, 3):
-
         u = np.array(torques[k])
 
         def rhs(_, state, u=u):

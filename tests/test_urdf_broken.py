@@ -672,7 +672,10 @@ def test_triangle_inequality_is_a_warning_and_the_arm_loads(tmp_path: Path, edit
     """Published URDFs (example-robot-data's hands, pr2, romeo) break it slightly; they must load."""
     path = tmp_path / "arm.urdf"
     path.write_text(edit())
-    with pytest.warns(nasmc.InertiaWarning, match=r"arm.urdf:\d+: the principal moments of inertia of link 'link1' "
-                      r"\(0.001, 0.001, 0.01 kg·m²\) violate the triangle inequality: 0.001 \+ 0.001 < 0.01"):
+    with pytest.warns(
+        nasmc.InertiaWarning,
+        match=r"arm.urdf:\d+: the principal moments of inertia of link 'link1' "
+        r"\(0.001, 0.001, 0.01 kg·m²\) violate the triangle inequality: 0.001 \+ 0.001 < 0.01",
+    ):
         robot = nasmc.Robot.from_urdf(path)
     assert robot.ndof == 2

@@ -59,8 +59,9 @@ def controller_us_per_call(controller: Any, robot: Robot, calls: int = 20_000, s
     The states are random (seeded) and cycled, so no call sees a cached input.
     """
     rng = np.random.default_rng(seed)
-    states = [tuple(np.ascontiguousarray(v) for v in (*robot.random_state(rng), *robot.random_state(rng)))
-              for _ in range(64)]
+    states = [
+        tuple(np.ascontiguousarray(v) for v in (*robot.random_state(rng), *robot.random_state(rng))) for _ in range(64)
+    ]
     step = controller.step
     for q, dq, _, q_d, dq_d, ddq_d in states * 20:  # warm-up (and numba compilation)
         step(q, dq, q_d, dq_d, ddq_d, 1e-4)
@@ -121,8 +122,9 @@ def run_benchmarks(
         The JSON-ready report (see the README's table for the keys).
     """
     if not duration > 0 or repeat < 1 or calls < 1000:
-        raise ParameterError("duration/repeat/calls", (duration, repeat, calls),
-                             "use duration > 0, repeat >= 1 and calls >= 1000")
+        raise ParameterError(
+            "duration/repeat/calls", (duration, repeat, calls), "use duration > 0, repeat >= 1 and calls >= 1000"
+        )
     say = progress or (lambda _: None)
     report: dict[str, Any] = {"controller_us": {}, "realtime_factor": {}}
     for name in ("two_link", "ur5", "panda"):

@@ -200,4 +200,3 @@ def _finite(argument: str, value: npt.ArrayLike) -> NDArray[np.float64]:
     if not np.all(np.isfinite(array)):
         raise NonFiniteError(argument)
     return array
-

@@ -78,4 +78,3 @@ class Sensor:
             "delay_steps": int(self.delay_steps),
             "seed": int(self.seed),
         }
-
