@@ -94,3 +94,47 @@ def test_bad_arguments(two_link):
         nasmc.AdaptiveSlidingMode(two_link, 1, 1, 1, 1, theta0=np.zeros(3))
     with pytest.raises(nasmc.DimensionError, match="Lambda"):
         nasmc.AdaptiveSlidingMode(two_link, 1, 1, 1, np.ones(3))
+
+
+def test_leakage_and_projection_in_one_step(two_link, rng):
+    """θ̂_{k+1} = clip(θ̂_k + T (Λ Yᵀ η − ν (θ̂_k − θ̂(0))), lower, upper)."""
+    theta0 = rng.normal(size=20)
+    lower, upper = theta0 - 0.5, theta0 + 0.5
+    controller = nasmc.AdaptiveSlidingMode(
+        two_link, [80, 60], [2, 1.5], 5, 3.0, theta0=theta0, leakage=2.0, parameter_bounds=(lower, upper)
+    )
+    controller._theta_hat += 0.1  # away from θ̂(0), so that the leakage acts
+    before = controller.estimate.copy()
+    q, dq, _ = two_link.random_state(rng)
+    q_d, dq_d, ddq_d = two_link.random_state(rng)
+    eta = (dq_d - dq) + 5 * (q_d - q)
+    regressor = two_link.regressor(q, dq, dq_d + 5 * (q_d - q), ddq_d + 5 * (dq_d - dq))
+    controller.step(q, dq, q_d, dq_d, ddq_d, 0.01)
+    expected = np.clip(before + 0.01 * (3.0 * regressor.T @ eta - 2.0 * (before - theta0)), lower, upper)
+    np.testing.assert_allclose(controller.estimate, expected, atol=1e-12)
+    assert controller.settings()["leakage"] == 2.0
+    with pytest.raises(nasmc.ParameterError, match="leakage"):
+        nasmc.AdaptiveSlidingMode(two_link, 1, 1, 1, 1, leakage=-1.0)
+    with pytest.raises(nasmc.ParameterError, match="outside the box"):
+        nasmc.AdaptiveSlidingMode(two_link, 1, 1, 1, 1, theta0=theta0, parameter_bounds=(theta0 + 1, theta0 + 2))
+
+
+def test_the_plain_law_drifts_and_leakage_bounds_it():
+    """Issue 7's drift check: on the UR5 preset with an exact model and vibration, the plain law's
+    parameter error grows steadily; with the σ-modification (ν = 0.2 1/s) it levels off."""
+    from nasmc.metrics import parameter_error
+    from nasmc.scenarios import scenario
+
+    preset = scenario(load("ur5"), kind="nominal", duration=30.0)
+    gains = preset.gains["adaptive_sliding_mode"]
+    errors = {}
+    for leakage in (0.0, 0.2):
+        controller = nasmc.AdaptiveSlidingMode(preset.model, **gains, leakage=leakage)
+        result = nasmc.simulate(preset.plant, controller, preset.reference, 30.0, 1000.0, preset.disturbance)
+        error = parameter_error(result, preset.plant)
+        errors[leakage] = (error[9_999], error[-1])
+        assert result.metrics().err_max_deg.max() < 0.01
+    plain, leaky = errors[0.0], errors[0.2]
+    assert plain[1] > 2.0 * plain[0]  # still growing between 10 s and 30 s
+    assert leaky[1] < 1.5 * leaky[0]  # levelled off
+    assert leaky[1] < plain[1] / 3

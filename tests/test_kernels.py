@@ -42,6 +42,13 @@ def test_switching_and_base_parameters_on_both_paths(switching, boundary, parame
     assert_same(compiled, plain)
 
 
+def test_leakage_and_projection_on_both_paths():
+    compiled, plain = both_paths(lambda: paper.run(duration=0.5, leakage=0.5, parameter_bounds=(-0.02, 0.1)))
+    assert_same(compiled, plain)
+    assert compiled.theta_hat.min() >= -0.02 and compiled.theta_hat.max() <= 0.1
+    assert np.isclose(compiled.theta_hat.max(), 0.1)  # the projection was active
+
+
 @pytest.mark.parametrize("name", ["panda", "continuous_arm"])
 def test_other_arms_on_both_paths(name):
     robot = load(name)

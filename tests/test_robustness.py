@@ -95,7 +95,7 @@ def test_robustness_json_from_the_command_line(capsys):
     assert main(["robustness", "--robot", "two_link", "--duration", "0.2", "--long-run", "0.5", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["robot"] == "two_link"
-    assert len(report["faults"]) == 9
+    assert len(report["faults"]) == 10
     for row in report["faults"]:
         assert set(row) == {"fault", "description", "held", "err_max_deg", "err_rms_deg", "tau_peak_nm", "note"}
     assert main(["robustness", "--robot", "no_such_robot"]) == 2
@@ -108,6 +108,6 @@ def test_robustness_on_a_six_axis_arm(capsys):
 
     assert main(["robustness", "--robot", "ur5", "--duration", "0.3", "--long-run", "0.3", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert report["robot"] == "ur5" and len(report["faults"]) == 9
+    assert report["robot"] == "ur5" and len(report["faults"]) == 10
     none = report["faults"][0]
     assert none["held"] and len(none["err_max_deg"]) == 6

@@ -179,6 +179,31 @@ def lyapunov_function(result: Result, plant: Robot) -> NDArray[np.float64]:
     return kinetic_term + parameter_term
 
 
+def parameter_error(result: Result, plant: Robot) -> NDArray[np.float64]:
+    """‖θ̂_k − θ‖ at every step, in base-parameter coordinates, θ the plant's true parameters.
+
+    Standard parameters are not identifiable, so an error in them says little; the base
+    parameters (:meth:`nasmc.Robot.base_parameters`) are what a regressor can determine. Standard
+    estimates are mapped to base coordinates by E.
+
+    Args:
+        result: A run that records θ̂.
+        plant: The robot that was simulated.
+
+    Returns:
+        The error at every step, shape (N,) [mixed units: kg, kg·m, kg·m²].
+    """
+    if result.theta_hat is None:
+        raise ParameterError("result", result.meta.get("controller"), "the run records no parameter estimate")
+    base = plant.base_parameters()
+    estimate = result.theta_hat
+    if estimate.shape[1] == plant.parameter_count:
+        estimate = estimate @ base.matrix.T
+    if estimate.shape[1] != base.rank:
+        raise ParameterError("plant", plant.name, "its parameters do not match the estimate's length")
+    return np.linalg.norm(estimate - base.from_standard(plant.parameters), axis=1)
+
+
 def _prismatic_joints(result: Result) -> NDArray[np.bool_]:
     kinds = result.meta.get("joint_kinds")
     if kinds is None:

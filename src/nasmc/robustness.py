@@ -15,7 +15,9 @@ from typing import Any
 import numpy as np
 
 from . import paper
+from .controllers import CONTROLLERS
 from .errors import SimulationError
+from .metrics import parameter_error
 from .result import Result
 from .robot import Robot
 from .scenarios import scenario
@@ -27,6 +29,8 @@ from .uncertainty import scaled_inertia, with_payload
 ERROR_BOUND_DEG = 2.0
 #: Length of the long run that checks that θ̂ stays bounded [s].
 LONG_RUN_S = 120.0
+#: The σ-modification tried against drift in the long run [1/s].
+LEAKAGE = 0.2
 
 
 @dataclass(frozen=True)
@@ -37,11 +41,13 @@ class Fault:
         name: Short name (a table row).
         description: What was done, with its numbers.
         options: Keyword arguments of :func:`nasmc.simulate` that replace the baseline's.
+        controller_options: Keyword arguments added to the controller's (e.g. ``leakage``).
     """
 
     name: str
     description: str
     options: dict[str, Any] = field(default_factory=dict)
+    controller_options: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -83,7 +89,7 @@ class Baseline:
 
     name: str
     model: Robot
-    make_controller: Callable[[], Any]
+    make_controller: Callable[..., Any]
     options: dict[str, Any]
     payload_mass: float
 
@@ -99,7 +105,7 @@ def baseline(robot: Robot, duration: float | None = None) -> Baseline:
         return Baseline(
             name="the paper's study (Section 4): θ̂(0) = 0, payload torque and vibration, 10 kHz",
             model=robot,
-            make_controller=lambda: paper.controller(robot),
+            make_controller=lambda **options: paper.controller(robot, **options),
             options={
                 "reference": paper.reference(),
                 "duration": paper.DURATION if duration is None else duration,
@@ -114,7 +120,9 @@ def baseline(robot: Robot, duration: float | None = None) -> Baseline:
     return Baseline(
         name=f"{preset.name}, with an exact model and no payload",
         model=preset.model,
-        make_controller=lambda: preset.controller("adaptive_sliding_mode"),
+        make_controller=lambda **options: CONTROLLERS["adaptive_sliding_mode"](
+            preset.model, **{**preset.gains["adaptive_sliding_mode"], **options}
+        ),
         options={
             "reference": preset.reference,
             "duration": preset.duration,
@@ -166,8 +174,14 @@ def faults(base: Baseline, long_run: float = LONG_RUN_S) -> list[Fault]:
         ),
         Fault(
             "long run",
-            f"{long_run:g} s with the baseline's disturbances: does θ̂ stay bounded?",
+            f"{long_run:g} s with the baseline's disturbances: does θ̂ drift?",
             {"duration": long_run},
+        ),
+        Fault(
+            "long run, leakage",
+            f"the same with the σ-modification θ̂̇ = Λ Yᵀ η − ν (θ̂ − θ̂(0)), ν = {LEAKAGE:g} 1/s",
+            {"duration": long_run},
+            {"leakage": LEAKAGE},
         ),
     ]
 
@@ -180,7 +194,8 @@ def run_fault(base: Baseline, fault: Fault) -> FaultOutcome:
     duration = options.pop("duration")
     rate = options.pop("control_rate")
     try:
-        result = simulate(robot, base.make_controller(), reference, duration, rate, **options)
+        controller = base.make_controller(**fault.controller_options)
+        result = simulate(robot, controller, reference, duration, rate, **options)
     except SimulationError as error:
         return FaultOutcome(fault, False, None, None, None, f"diverged: {error}")
     metrics = result.metrics()
@@ -191,20 +206,23 @@ def run_fault(base: Baseline, fault: Fault) -> FaultOutcome:
         metrics.err_max_deg.tolist(),
         metrics.err_rms_deg.tolist(),
         np.abs(result.tau).max(axis=0).tolist(),
-        _note(result),
+        _note(result, robot if not options.get("plant_changes") else options["plant_changes"][-1][1]),
     )
 
 
-def _note(result: Result) -> str:
+def _note(result: Result, plant: Robot) -> str:
     notes = []
     saturation = result.meta.get("saturation")
     if saturation:
         fractions = ", ".join(f"{100 * f:.2g} %" for f in saturation["active_fraction"])
         notes.append(f"saturated {fractions} of the steps")
     if result.theta_hat is not None:
-        size = np.linalg.norm(result.theta_hat, axis=1)
-        half = size.shape[0] // 2
-        notes.append(f"‖θ̂‖ max {size[:half].max():.3g} in the first half, {size[half:].max():.3g} in the second")
+        error = parameter_error(result, plant)
+        quarter = error.shape[0] // 4
+        notes.append(
+            f"‖θ̂ − θ‖ (base) {error[0]:.3g} at the start, {error[quarter]:.3g} at 1/4, "
+            f"{error[2 * quarter]:.3g} at 1/2, {error[-1]:.3g} at the end"
+        )
     return "; ".join(notes)
 
 

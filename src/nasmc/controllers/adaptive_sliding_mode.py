@@ -39,6 +39,8 @@ class AdaptiveSlidingMode(Controller):
         switching: str = "sign",
         boundary: float | None = None,
         parameters: str = "standard",
+        leakage: float = 0.0,
+        parameter_bounds: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
     ) -> None:
         """Build the controller.
 
@@ -56,6 +58,12 @@ class AdaptiveSlidingMode(Controller):
             boundary: Boundary-layer width for ``"sat"`` and ``"tanh"`` [rad/s].
             parameters: ``"standard"`` adapts the 10·bodies standard parameters; ``"base"`` adapts
                 the identifiable base parameters only (:meth:`Robot.base_parameters`).
+            leakage: ν ≥ 0 [1/s], the σ-modification of Ioannou and Kokotović (1983) against
+                parameter drift: θ̂̇ = Λ Yᵀ η − ν (θ̂ − θ̂(0)), a pull back towards the prior
+                estimate. 0 (the default) is the paper's law.
+            parameter_bounds: (lower, upper), each a scalar or one value per adapted parameter:
+                after each update θ̂ is projected onto this box (parameter projection), which keeps
+                it bounded whatever the disturbance. θ̂(0) must lie inside. None: no projection.
         """
         super().__init__(robot)
         n = robot.ndof
@@ -77,6 +85,8 @@ class AdaptiveSlidingMode(Controller):
             count = robot.parameter_count
         self.Lambda = gain_vector("Lambda", Lambda, count, allow_zero=True)
         self.theta0 = self._initial_estimate(theta0, count)
+        self.leakage = _leakage(leakage)
+        self.lower, self.upper = _bounds(parameter_bounds, count, self.theta0)
         self._theta_hat = self.theta0.copy()
         self._eta = np.zeros(n)
         # Buffers and constants of the compiled step (nasmc.kernels).
@@ -187,9 +197,13 @@ class AdaptiveSlidingMode(Controller):
             second,
             self._adapted_columns,
             self._theta_hat,
+            self.theta0,
             self.K1,
             self.K2,
             self._gain,
+            period * self.leakage,
+            self.lower,
+            self.upper,
             eta,
             self._switch_code,
             self.boundary or 1.0,
@@ -215,7 +229,9 @@ class AdaptiveSlidingMode(Controller):
         self._eta[:] = eta
         regressor = self.regressor(q, dq, dq_d + sigma * error, ddq_d + sigma * error_rate)  # Eq. 11
         tau = regressor @ self._theta_hat + self.K1 * eta + self.K2 * self._switch(eta)  # Eq. 13
-        self._theta_hat += (period * self.Lambda) * (eta @ regressor)  # θ̂̇ = Λ Yᵀ η
+        change = (period * self.Lambda) * (eta @ regressor) - (period * self.leakage) * (self._theta_hat - self.theta0)
+        self._theta_hat += change  # θ̂̇ = Λ Yᵀ η (− ν (θ̂ − θ̂(0)) with leakage)
+        np.clip(self._theta_hat, self.lower, self.upper, out=self._theta_hat)  # projection, if bounded
         return tau
 
     def settings(self) -> dict[str, object]:
@@ -228,9 +244,45 @@ class AdaptiveSlidingMode(Controller):
             "switching": self.switching,
             "boundary": self.boundary,
             "parameters": self.parameters,
+            "leakage": self.leakage,
+            "parameter_bounds": None
+            if np.all(np.isinf(self.lower)) and np.all(np.isinf(self.upper))
+            else [self.lower.tolist(), self.upper.tolist()],
         }
 
     def closed_loop_rate(self, q: NDArray[np.float64]) -> float:
         """Largest eigenvalue of M(q)⁻¹ K1, the fastest decay rate of η [1/s]."""
         mass = self.robot.mass_matrix(q)
         return float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(mass, np.diag(self.K1))))))
+
+
+def _leakage(value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise ParameterError("leakage", value, "expected a number ν >= 0 [1/s]")
+    if not (np.isfinite(value) and value >= 0):
+        raise ParameterError("leakage", value, "must be a finite ν >= 0 [1/s] (0 is the paper's law)")
+    return float(value)
+
+
+def _bounds(
+    bounds: tuple[npt.ArrayLike, npt.ArrayLike] | None, count: int, theta0: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The projection box (lower, upper), ±inf for none."""
+    if bounds is None:
+        return np.full(count, -np.inf), np.full(count, np.inf)
+    try:
+        lower_given, upper_given = bounds
+        lower = np.broadcast_to(np.asarray(lower_given, dtype=float), (count,)).copy()
+        upper = np.broadcast_to(np.asarray(upper_given, dtype=float), (count,)).copy()
+    except (TypeError, ValueError):
+        raise ParameterError(
+            "parameter_bounds", bounds, f"give (lower, upper), each a number or {count} values"
+        ) from None
+    if np.any(np.isnan(lower)) or np.any(np.isnan(upper)) or np.any(lower > upper):
+        raise ParameterError("parameter_bounds", bounds, "each lower bound must be <= its upper bound")
+    outside = np.flatnonzero((theta0 < lower) | (theta0 > upper))
+    if outside.size:
+        raise ParameterError(
+            "parameter_bounds", bounds, f"θ̂(0) is outside the box at entries {outside[:6].tolist()}; widen it"
+        )
+    return lower, upper
