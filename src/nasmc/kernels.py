@@ -106,19 +106,16 @@ def sliding_finish(
     second: Matrix,
     columns: NDArray[np.int64],
     theta: Vector,
-    theta0: Vector,
+    adaptation: Matrix,
     K1: Vector,
     K2: Vector,
-    gain: Vector,
     decay: float,
-    lower: Vector,
-    upper: Vector,
     eta: Vector,
     switching: int,
     boundary: float,
     tau: Vector,
 ) -> None:
-    """τ = Y θ̂ + K1 η + K2 s(η) (Eq. 13), then θ̂ += gain ⊙ Yᵀ η − decay (θ̂ − θ̂0), clipped to [lower, upper].
+    """τ = Y θ̂ + K1 η + K2 s(η) (Eq. 13), then θ̂ += T Λ ⊙ Yᵀ η − decay (θ̂ − θ̂(0)), clipped to its bounds.
 
     Y = (4 first − second) / 3.
 
@@ -127,13 +124,11 @@ def sliding_finish(
         second: Pinocchio's regressor at the second polarised velocity, (ndof, 10·bodies).
         columns: Columns of Y that are adapted (all, or the base ones).
         theta: The estimate θ̂, updated in place.
-        theta0: The initial estimate θ̂(0), the leakage's target.
+        adaptation: Rows T·Λ, θ̂(0) (the leakage's target), lower and upper bounds of θ̂ (±inf for
+            none), one column per adapted parameter.
         K1: Feedback gain per joint.
         K2: Switching gain per joint.
-        gain: T · Λ per adapted parameter.
         decay: T · ν, the leakage per period.
-        lower: Lower bounds of θ̂ (−inf for none).
-        upper: Upper bounds of θ̂ (inf for none).
         eta: The sliding variable η.
         switching: 0 sign, 1 saturation, 2 tanh.
         boundary: Width of the boundary layer (unused for sign).
@@ -150,8 +145,8 @@ def sliding_finish(
             y = (4.0 / 3.0) * first[i, column] - (1.0 / 3.0) * second[i, column]
             tau[i] += y * theta_j
             projection += y * eta[i]
-        updated = theta_j + (gain[j] * projection - decay * (theta_j - theta0[j]))
-        theta[j] = min(max(updated, lower[j]), upper[j])
+        updated = theta_j + (adaptation[0, j] * projection - decay * (theta_j - adaptation[1, j]))
+        theta[j] = min(max(updated, adaptation[2, j]), adaptation[3, j])
     for i in range(n):
         value = eta[i]
         if switching == 0:
@@ -210,23 +205,8 @@ def warm_up() -> None:
     sliding_prepare(
         vector, vector, vector, vector, vector, vector, vector.copy(), vector.copy(), vector.copy(), vector.copy()
     )
-    three = np.zeros(3)
     sliding_finish(
-        matrix,
-        matrix,
-        columns,
-        three.copy(),
-        three,
-        vector,
-        vector,
-        three,
-        0.0,
-        three,
-        three,
-        vector,
-        0,
-        1.0,
-        vector.copy(),
+        matrix, matrix, columns, np.zeros(3), np.zeros((4, 3)), vector, vector, 0.0, vector, 0, 1.0, vector.copy()
     )
     rk4_stage(vector, vector, vector, vector, 0.1, vector.copy(), vector.copy())
     rk4_finish(

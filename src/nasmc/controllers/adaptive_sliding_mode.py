@@ -94,8 +94,9 @@ class AdaptiveSlidingMode(Controller):
         self._ddq_r, self._tau = np.zeros(n), np.zeros(n)
         self._adapted_columns = np.arange(count) if self._columns is None else np.asarray(self._columns)
         self._switch_code = kernels.SWITCH_CODES[switching]
+        # Rows T·Λ, θ̂(0), lower and upper bounds, packed for the kernel (one argument, not four).
         self._period = np.nan
-        self._gain = np.zeros(count)
+        self._adaptation = np.zeros((4, count))
         self._model, self._data = robot.model, robot.model.createData()
         self._configuration = robot.configuration_function()
         self._continuous = robot.has_continuous_joints
@@ -117,6 +118,7 @@ class AdaptiveSlidingMode(Controller):
         """Return θ̂ to θ̂(0) and η to zero."""
         self._theta_hat[:] = self.theta0
         self._eta[:] = 0.0
+        self._period = np.nan  # repack T·Λ, θ̂(0) and the bounds at the next step
 
     @property
     def estimate(self) -> NDArray[np.float64]:
@@ -191,19 +193,16 @@ class AdaptiveSlidingMode(Controller):
         second = pin.computeJointTorqueRegressor(model, data, configuration, self._second_velocity, self._ddq_r)
         if period != self._period:
             self._period = period
-            self._gain = period * self.Lambda
+            self._adaptation = np.vstack([period * self.Lambda, self.theta0, self.lower, self.upper])
         kernels.sliding_finish(
             first,
             second,
             self._adapted_columns,
             self._theta_hat,
-            self.theta0,
+            self._adaptation,
             self.K1,
             self.K2,
-            self._gain,
             period * self.leakage,
-            self.lower,
-            self.upper,
             eta,
             self._switch_code,
             self.boundary or 1.0,
