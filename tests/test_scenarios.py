@@ -184,3 +184,14 @@ def test_bad_scenario_requests_raise():
         scenario(robot, duration=-1.0)
     with pytest.raises(nasmc.UnknownNameError, match="pid"):
         scenario(robot).controller("pid")
+
+
+def test_an_example_loaded_from_its_urdf_path_gets_its_preset():
+    from nasmc.catalog import example_urdf
+    from nasmc.scenarios import scenario
+
+    by_path = nasmc.Robot.from_urdf(example_urdf("ur5"))
+    assert by_path.name == "ur5_robot"
+    assert scenario(by_path).name == "ur5 preset"
+    with_fingers = nasmc.Robot.from_urdf(example_urdf("panda"))  # 9 joints: not the 7-joint preset
+    assert "derived" in scenario(with_fingers).name

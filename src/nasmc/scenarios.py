@@ -52,6 +52,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -59,7 +60,7 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from . import paper
-from .catalog import load_example
+from .catalog import example_urdf, load_example
 from .controllers import CONTROLLERS, Controller
 from .disturbances import Disturbance, GaussianVibration
 from .errors import ParameterError, UnknownNameError
@@ -676,10 +677,16 @@ def adaptation_gains(
 
 # ---------------------------------------------------------------------------------------- helpers
 def _preset_name(robot: Robot) -> str | None:
-    """The preset for this robot: its name is a preset's and its joints are the example's."""
-    if robot.name not in PRESETS:
-        return None
-    return robot.name if load_example(robot.name).joint_names == robot.joint_names else None
+    """The preset for this robot, or None.
+
+    A robot has a preset when it is an example with one (by name, or loaded from that example's
+    URDF file) and its joints are the example's.
+    """
+    for name in PRESETS:
+        same_file = robot.urdf_path is not None and Path(robot.urdf_path) == example_urdf(name).resolve()
+        if robot.name == name or same_file:
+            return name if load_example(name).joint_names == robot.joint_names else None
+    return None
 
 
 def _reference_samples(reference: Reference, duration: float) -> NDArray[np.float64]:
