@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 from .. import kernels
 from ..errors import DimensionError, NonFiniteError, ParameterError
 from ..robot import Robot
-from .base import Controller, gain_vector
+from .base import Controller, gain_vector, sliding_rate, sliding_terms
 from .switching import switching_function
 
 
@@ -150,8 +150,8 @@ class AdaptiveSlidingMode(Controller):
         q, dq, q_d, dq_d, ddq_d = (
             check(n, v) for n, v in zip(("q", "dq", "q_d", "dq_d", "ddq_d"), (q, dq, q_d, dq_d, ddq_d), strict=True)
         )
-        error = q_d - q
-        return self.regressor(q, dq, dq_d + self.sigma * error, ddq_d + self.sigma * (dq_d - dq)) @ self._theta_hat
+        _, dq_r, ddq_r = sliding_terms(q, dq, q_d, dq_d, ddq_d, self.sigma)
+        return self.regressor(q, dq, dq_r, ddq_r) @ self._theta_hat
 
     def step(
         self,
@@ -221,12 +221,9 @@ class AdaptiveSlidingMode(Controller):
     ) -> NDArray[np.float64]:
         """:meth:`step` in plain NumPy, term by term as the paper writes it."""
         q, dq, q_d, dq_d, ddq_d = (np.asarray(v, dtype=float) for v in (q, dq, q_d, dq_d, ddq_d))
-        error = q_d - q
-        error_rate = dq_d - dq
-        sigma = self.sigma
-        eta = error_rate + sigma * error  # Eq. 3
+        eta, dq_r, ddq_r = sliding_terms(q, dq, q_d, dq_d, ddq_d, self.sigma)  # Eq. 3
         self._eta[:] = eta
-        regressor = self.regressor(q, dq, dq_d + sigma * error, ddq_d + sigma * error_rate)  # Eq. 11
+        regressor = self.regressor(q, dq, dq_r, ddq_r)  # Eq. 11
         tau = regressor @ self._theta_hat + self.K1 * eta + self.K2 * self._switch(eta)  # Eq. 13
         change = (period * self.Lambda) * (eta @ regressor) - (period * self.leakage) * (self._theta_hat - self.theta0)
         self._theta_hat += change  # θ̂̇ = Λ Yᵀ η (− ν (θ̂ − θ̂(0)) with leakage)
@@ -251,8 +248,7 @@ class AdaptiveSlidingMode(Controller):
 
     def closed_loop_rate(self, q: NDArray[np.float64]) -> float:
         """Largest eigenvalue of M(q)⁻¹ K1, the fastest decay rate of η [1/s]."""
-        mass = self.robot.mass_matrix(q)
-        return float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(mass, np.diag(self.K1))))))
+        return sliding_rate(self.robot, q, self.K1)
 
 
 def _leakage(value: float) -> float:

@@ -79,6 +79,32 @@ class Controller(ABC):
         return None
 
 
+def sliding_terms(
+    q: NDArray[np.float64],
+    dq: NDArray[np.float64],
+    q_d: NDArray[np.float64],
+    dq_d: NDArray[np.float64],
+    ddq_d: NDArray[np.float64],
+    sigma: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The sliding variable and the reference motion of the sliding-mode family.
+
+    With Δq = q_d − q: η = Δq̇ + σ Δq (Eq. 3), q̇_r = q̇_d + σ Δq and q̈_r = q̈_d + σ Δq̇ (Eq. 11).
+
+    Returns:
+        η [rad/s], q̇_r [rad/s] and q̈_r [rad/s²], each of shape (ndof,).
+    """
+    error = q_d - q
+    error_rate = dq_d - dq
+    return error_rate + sigma * error, dq_d + sigma * error, ddq_d + sigma * error_rate
+
+
+def sliding_rate(robot: Robot, q: NDArray[np.float64], K1: NDArray[np.float64]) -> float:
+    """Largest eigenvalue of M(q)⁻¹ K1: the fastest decay rate of η under K1 η [1/s]."""
+    mass = robot.mass_matrix(q)
+    return float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(mass, np.diag(K1))))))
+
+
 def gain_vector(argument: str, value: npt.ArrayLike, n: int, *, allow_zero: bool = False) -> NDArray[np.float64]:
     """A diagonal gain as a vector of n entries, from a scalar, a vector or a diagonal matrix.
 

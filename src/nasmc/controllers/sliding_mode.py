@@ -8,7 +8,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ..robot import Robot
-from .base import Controller, gain_vector
+from .base import Controller, gain_vector, sliding_rate, sliding_terms
 from .switching import switching_function
 
 
@@ -78,12 +78,8 @@ class SlidingMode(Controller):
         period: float,
     ) -> NDArray[np.float64]:
         """τ = M̂ q̈_r + Ĉ q̇_r + ĝ + K1 η + K2 sgn(η) [N·m]."""
-        error = q_d - q
-        error_rate = dq_d - dq
-        eta = error_rate + self.sigma * error  # Eq. 3
+        eta, dq_r, ddq_r = sliding_terms(q, dq, q_d, dq_d, ddq_d, self.sigma)  # Eq. 3 and 11
         self._eta = eta
-        dq_r = dq_d + self.sigma * error
-        ddq_r = ddq_d + self.sigma * error_rate
         robot = self.robot
         configuration = robot._config(q)
         model_torque = pin.rnea(robot.model, robot.data, configuration, dq, ddq_r).copy()  # M̂ q̈_r + Ĉ q̇ + ĝ
@@ -102,5 +98,4 @@ class SlidingMode(Controller):
 
     def closed_loop_rate(self, q: NDArray[np.float64]) -> float:
         """Largest eigenvalue of M(q)⁻¹ K1, the fastest decay rate of η [1/s]."""
-        mass = self.robot.mass_matrix(q)
-        return float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(mass, np.diag(self.K1))))))
+        return sliding_rate(self.robot, q, self.K1)
