@@ -145,3 +145,28 @@ class RobotNotFoundError(NasmcError):
 
 class AnimationError(NasmcError):
     """An animation could not be made (meshcat's server failed or answered unexpectedly)."""
+
+
+class StudyError(NasmcError):
+    """A study definition (file, flags or Python mapping) that cannot be run, or a folder it cannot use.
+
+    Attributes:
+        key: The key of the definition that is wrong (e.g. ``"factors.mass_scale"``), or the
+            folder concerned.
+    """
+
+    def __init__(self, key: str, problem: str) -> None:
+        self.key = key
+        super().__init__(f"{key}: {problem}")
+
+
+class ClusterError(NasmcError):
+    """The Dask cluster cannot be reached or its workers cannot run nasmc; nothing ran.
+
+    Attributes:
+        address: The scheduler's address (or ``"local"`` for a cluster nasmc started).
+    """
+
+    def __init__(self, address: str, problem: str) -> None:
+        self.address = address
+        super().__init__(f"Dask scheduler {address}: {problem}")
