@@ -2,11 +2,19 @@
 
 The first controller is the adaptive sliding-mode law of Mustafa, Hamarash and Crane (2020),
 made to run on any URDF arm.
+
+The subpackages are the layers, each importing only those before it (``docs/architecture.md``):
+:mod:`nasmc.model`, :mod:`nasmc.signals`, :mod:`nasmc.control`, :mod:`nasmc.results`,
+:mod:`nasmc.simulation`, :mod:`nasmc.studies`, :mod:`nasmc.cli`. The modules of the first, flat
+layout (``nasmc.paper``, ``nasmc.scenarios``, ``nasmc.robot``, ...) remain importable under their
+old names, and are loaded on first use.
 """
 
-from .base_parameters import BaseParameters, base_parameters
-from .catalog import examples
-from .controllers import (
+import importlib as _importlib
+
+from ._aliases import MOVED_MODULES as _MOVED_MODULES
+from ._aliases import install as _install_aliases
+from .control import (
     CONTROLLERS,
     AdaptiveSlidingMode,
     ComputedTorque,
@@ -15,7 +23,6 @@ from .controllers import (
     SlidingMode,
     SlotineLi,
 )
-from .disturbances import Disturbance, FunctionDisturbance, GaussianVibration, PiecewiseConstant, Sum
 from .errors import (
     DimensionError,
     ModelError,
@@ -28,17 +35,34 @@ from .errors import (
     UnknownNameError,
     URDFError,
 )
-from .metrics import Metrics, compute_metrics, lyapunov_function, torque_oscillation
-from .references import ConstantReference, QuinticPath, Reference, Sinusoid
-from .result import Result
-from .robot import PARAMETER_NAMES, JointLimits, Robot
-from .sensing import Sensor
-from .simulator import JointLimitWarning, simulate
-from .skew import SkewReport, check_skew_symmetry, mass_matrix_derivative
-from .uncertainty import point_mass_parameters, scaled_inertia, with_payload
-from .urdf import InertiaWarning, MissingMeshWarning
+from .model.base_parameters import BaseParameters, base_parameters
+from .model.catalog import examples
+from .model.robot import PARAMETER_NAMES, JointLimits, Robot
+from .model.skew import SkewReport, check_skew_symmetry, mass_matrix_derivative
+from .model.urdf import InertiaWarning, MissingMeshWarning
+from .results.metrics import Metrics, compute_metrics, lyapunov_function, torque_oscillation
+from .results.result import Result
+from .signals.disturbances import Disturbance, FunctionDisturbance, GaussianVibration, PiecewiseConstant, Sum
+from .signals.references import ConstantReference, QuinticPath, Reference, Sinusoid
+from .signals.sensing import Sensor
+from .signals.uncertainty import point_mass_parameters, scaled_inertia, with_payload
+from .simulation.simulator import JointLimitWarning, simulate
 
 __version__ = "0.1.0"
+
+_install_aliases()
+
+
+def __getattr__(name: str) -> object:
+    """Load a submodule on first attribute access (``nasmc.paper.reference()``)."""
+    if name in _MOVED_MODULES:
+        return _importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_MOVED_MODULES))
+
 
 __all__ = [
     "CONTROLLERS",

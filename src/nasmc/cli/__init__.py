@@ -1,0 +1,76 @@
+"""The ``nasmc`` command line: thin commands over the public functions.
+
+Each module of this package holds a group of commands and adds them with ``register``. Every
+command turns a :class:`nasmc.NasmcError` into one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from collections.abc import Sequence
+
+from ..errors import NasmcError, NasmcWarning
+from . import bench, model, paper, robustness, runs, views
+from .common import CONTROLLER_NAMES
+
+#: The command modules, in the order their commands are listed by ``nasmc --help``.
+COMMAND_MODULES = (robustness, bench, paper, model, runs, views)
+
+__all__ = ["CONTROLLER_NAMES", "build_parser", "main"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``nasmc`` with every command."""
+    from .. import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="nasmc",
+        description="Adaptive sliding-mode trajectory control of robot manipulators on Pinocchio.",
+    )
+    parser.add_argument("--version", action="version", version=f"nasmc {__version__}")
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="treat nasmc's warnings (start outside the joint limits, odd inertias, missing meshes) as errors",
+    )
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for module in COMMAND_MODULES:
+        module.register(commands)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line.
+
+    Returns:
+        The exit status: 0 success, 1 a check that failed, 2 bad input.
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            if args.strict:
+                warnings.simplefilter("error", NasmcWarning)
+            warnings.showwarning = _show_warning
+            return args.run(args)
+    except (NasmcError, NasmcWarning) as error:
+        print(f"nasmc {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"nasmc {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:  # type: ignore[no-untyped-def]
+    """Warnings as one line on stderr, without the source line."""
+    print(f"nasmc: warning: {message}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,61 @@
+"""What the commands share: registration, scenario options and a progress line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from ..model.catalog import examples, resolve_robot
+
+if TYPE_CHECKING:
+    from ..studies.scenarios import Scenario
+
+#: The names of nasmc.control.CONTROLLERS, without importing the laws to build the parser.
+CONTROLLER_NAMES = ("pd_gravity", "computed_torque", "sliding_mode", "slotine_li", "adaptive_sliding_mode")
+
+
+def add_command(
+    commands: argparse._SubParsersAction,
+    name: str,
+    help_text: str,
+    add_arguments: Callable[[argparse.ArgumentParser], None],
+    run: Callable[[argparse.Namespace], int],
+) -> None:
+    """Add one command: its parser gets the arguments, and ``run`` is called with the parsed ones."""
+    parser = commands.add_parser(name, help=help_text, description=help_text)
+    add_arguments(parser)
+    parser.set_defaults(run=run)
+
+
+def progress_bar(label: str) -> Callable[[float], None]:
+    """A progress line on stderr: ``label: 42.0 %``, called with the completed fraction."""
+
+    def show(fraction: float) -> None:
+        end = "\n" if fraction >= 1.0 else ""
+        print(f"\r{label}: {100 * fraction:5.1f} %", end=end, file=sys.stderr, flush=True)
+
+    return show
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options that choose a robot's scenario (``--robot``, ``--scenario``, ``--rate``, ...)."""
+    parser.add_argument("--robot", required=True, help=f"an example name ({', '.join(examples())}) or a URDF path")
+    parser.add_argument(
+        "--scenario",
+        default="uncertain",
+        help="uncertain (mass error, payload, vibration; default) or nominal (exact model, no disturbance)",
+    )
+    parser.add_argument("--derived", action="store_true", help="derive the defaults from the robot, ignoring a preset")
+    parser.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: the scenario's)")
+    parser.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: the scenario's)")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
+
+
+def scenario_from(args: argparse.Namespace) -> Scenario:
+    """The scenario the parsed options of :func:`add_scenario_arguments` name."""
+    from ..studies.scenarios import scenario
+
+    robot = resolve_robot(args.robot)
+    return scenario(robot, kind=args.scenario, derived=args.derived, duration=args.duration, control_rate=args.rate)

@@ -1,0 +1,77 @@
+"""``nasmc run`` and ``nasmc compare``: controllers on a robot's scenario."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+
+from .common import CONTROLLER_NAMES, add_command, add_scenario_arguments, progress_bar, scenario_from
+
+
+def _add_run(parser: argparse.ArgumentParser) -> None:
+    add_scenario_arguments(parser)
+    parser.add_argument("--controller", required=True, help=f"one of {', '.join(CONTROLLER_NAMES)}")
+    parser.add_argument("--out", default=None, help="folder for result.npz and figures (default run_ROBOT_CONTROLLER)")
+    parser.add_argument("--force", action="store_true", help="overwrite the files of an earlier run in --out")
+
+
+def _run_run(args: argparse.Namespace) -> int:
+    from ..studies.compare import check_run_outputs, format_metrics, run_and_save
+
+    chosen = scenario_from(args)
+    out = args.out or f"run_{chosen.model.name}_{args.controller}"
+    check_run_outputs(chosen, args.controller, out, args.force)  # fails before anything runs
+    show = not args.json and sys.stderr.isatty()
+    if not args.json:
+        print(chosen.describe(), end="\n\n")
+    progress = progress_bar(f"simulating {args.controller}") if show else None
+    result, files = run_and_save(chosen, args.controller, out, force=args.force, progress=progress)
+    if args.json:
+        report = {
+            "robot": chosen.model.name,
+            "controller": args.controller,
+            "scenario": chosen.name,
+            "metrics": result.metrics().to_dict(),
+            "saturation": result.meta.get("saturation"),
+            "files": [str(path) for path in files],
+        }
+        print(json.dumps(report))
+        return 0
+    print(format_metrics(result))
+    print("\nFiles:")
+    for path in files:
+        print(f"  {path}")
+    return 0
+
+
+def _add_compare(parser: argparse.ArgumentParser) -> None:
+    add_scenario_arguments(parser)
+
+
+def _run_compare(args: argparse.Namespace) -> int:
+    from ..studies.compare import compare
+
+    chosen = scenario_from(args)
+    show = not args.json and sys.stderr.isatty()
+    if not args.json:
+        print(chosen.describe(), end="\n\n")
+    bars: dict[str, Callable[[float], None]] = {}
+
+    def progress(name: str, fraction: float) -> None:
+        bars.setdefault(name, progress_bar(f"simulating {name:22s}"))(fraction)
+
+    comparison = compare(chosen, progress=progress if show else None)
+    print(comparison.to_json() if args.json else comparison.format_table())
+    return 0
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    """Add this module's commands to ``nasmc``."""
+    add_command(
+        commands, "run", "run one controller on a robot's scenario; save its result and figures", _add_run, _run_run
+    )
+    add_command(
+        commands, "compare", "run every controller on the same scenario and tabulate them", _add_compare, _run_compare
+    )

@@ -1,0 +1,1 @@
+"""Layer 0 helpers used by every layer: argument validation and atomic file output."""

@@ -1,0 +1,79 @@
+"""Checks of user input shared by every module: arrays of a shape, positive numbers, per-joint values.
+
+Each raises a :class:`nasmc.NasmcError` subclass that names the argument, the value and the fix.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from ..errors import DimensionError, NonFiniteError, ParameterError
+
+
+def as_array(argument: str, value: npt.ArrayLike, shape: tuple[int, ...], hint: str = "") -> NDArray[np.float64]:
+    """Convert to a float array of a given shape, or raise a clear error.
+
+    Args:
+        argument: The argument's name, for the message.
+        value: What the user passed.
+        shape: The required shape.
+        hint: A hint appended to the message on a wrong shape.
+
+    Returns:
+        The array (a view where no conversion was needed).
+
+    Raises:
+        DimensionError: Wrong shape.
+        NonFiniteError: NaN or infinity.
+        ParameterError: Not numbers.
+    """
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ParameterError(argument, value, f"expected numbers ({error})") from None
+    if array.shape != shape:
+        raise DimensionError(argument, shape, array.shape, hint)
+    if not np.all(np.isfinite(array)):
+        raise NonFiniteError(argument)
+    return array
+
+
+def finite_number(argument: str, value: object) -> float:
+    """A finite real number (not a boolean), or a clear error."""
+    if isinstance(value, bool | np.bool_):
+        raise ParameterError(argument, value, "expected a number, not a boolean")
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(argument, value, "expected a number") from None
+    if not np.isfinite(number):
+        raise NonFiniteError(argument)
+    return number
+
+
+def positive_number(argument: str, value: object) -> float:
+    """A finite number > 0 (a duration, a rate, a bound), or a clear error."""
+    try:
+        number = finite_number(argument, value)
+    except NonFiniteError:
+        raise ParameterError(argument, value, "must be a positive, finite number") from None
+    if not number > 0:
+        raise ParameterError(argument, value, "must be a positive, finite number")
+    return number
+
+
+def per_joint(argument: str, value: npt.ArrayLike, n: int) -> NDArray[np.float64]:
+    """One finite value per joint, from a scalar (the same for all) or n values.
+
+    Raises:
+        DimensionError, NonFiniteError, ParameterError: With the argument and the fix.
+    """
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(argument, value, "expected numbers") from None
+    if array.ndim == 0:
+        array = np.full(n, float(array))
+    return as_array(argument, array, (n,), hint="give one value for all joints or one per joint").copy()

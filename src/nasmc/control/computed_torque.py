@@ -1,0 +1,69 @@
+"""Computed-torque control: inverse dynamics of the nominal model plus PD on the error."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from ..model.robot import Robot
+from .base import Controller, gain_vector
+
+
+class ComputedTorque(Controller):
+    """τ = M̂(q) (q̈_d + Kd Δq̇ + Kp Δq) + Ĉ(q, q̇) q̇ + ĝ(q), with Δq = q_d − q.
+
+    The inverse-dynamics (feedback-linearising) law of Spong, Hutchinson and Vidyasagar,
+    "Robot Modeling and Control", Section 8.3 (also Paul, 1972; Luh, Walker and Paul, 1980).
+    M̂, Ĉ, ĝ are those of the controller's model, evaluated in one call of Pinocchio's RNEA.
+    With an exact model and no disturbance each joint's error obeys, in continuous time,
+
+        Δq̈ + Kd Δq̇ + Kp Δq = 0,
+
+    a decoupled linear system: with Kp = ω², Kd = 2ζω the error decays with natural frequency
+    ω [rad/s] and damping ratio ζ. A model error leaves M̂⁻¹ times the torque mismatch as a
+    forcing term.
+
+    The gains are accelerations per unit error (they are multiplied by M̂), not torques.
+    """
+
+    name = "computed_torque"
+
+    def __init__(self, robot: Robot, Kp: npt.ArrayLike, Kd: npt.ArrayLike) -> None:
+        """Build the controller.
+
+        Args:
+            robot: The controller's model (M̂, Ĉ, ĝ).
+            Kp: Position gain per joint, > 0 [1/s²] (ω² for natural frequency ω).
+            Kd: Velocity gain per joint, > 0 [1/s] (2ζω for damping ratio ζ).
+
+        Raises:
+            DimensionError, NonFiniteError, ParameterError: A gain has the wrong length, is not
+                finite or is not positive.
+        """
+        super().__init__(robot)
+        self.Kp = gain_vector("Kp", Kp, robot.ndof)
+        self.Kd = gain_vector("Kd", Kd, robot.ndof)
+
+    def step(
+        self,
+        q: NDArray[np.float64],
+        dq: NDArray[np.float64],
+        q_d: NDArray[np.float64],
+        dq_d: NDArray[np.float64],
+        ddq_d: NDArray[np.float64],
+        period: float,
+    ) -> NDArray[np.float64]:
+        """τ = RNEA(q, q̇, q̈_d + Kd Δq̇ + Kp Δq) of the model [N·m]."""
+        acceleration = ddq_d + self.Kd * (dq_d - dq) + self.Kp * (q_d - q)
+        return self.robot.inverse_dynamics(q, dq, acceleration)
+
+    def settings(self) -> dict[str, object]:
+        """Gains as JSON-ready values."""
+        return {"Kp": self.Kp.tolist(), "Kd": self.Kd.tolist()}
+
+    def closed_loop_rate(self, q: NDArray[np.float64]) -> float:
+        """Largest |root| of s² + Kd s + Kp over the joints, the fastest error mode [1/s]."""
+        discriminant = np.sqrt((self.Kd**2 - 4.0 * self.Kp).astype(complex))
+        roots = np.concatenate([(-self.Kd + discriminant) / 2.0, (-self.Kd - discriminant) / 2.0])
+        return float(np.max(np.abs(roots)))

@@ -1,0 +1,107 @@
+"""The example robots: the paper's two-link arm and arms from example-robot-data."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+from ..errors import NasmcError, UnknownNameError
+from .robot import Robot
+from .urdf import example_robot_data_share
+
+
+@dataclass(frozen=True)
+class Example:
+    """How to load one example robot.
+
+    Attributes:
+        name: The name given to :meth:`Robot.example`.
+        description: One line for listings.
+        urdf: Path inside example-robot-data's ``robots`` folder, or None for nasmc's own file.
+        locked_joints: Joints frozen at zero (e.g. gripper fingers).
+        gravity: Magnitude of gravity [m/s²].
+    """
+
+    name: str
+    description: str
+    urdf: str | None = None
+    locked_joints: tuple[str, ...] = field(default_factory=tuple)
+    gravity: float = 9.81
+
+
+EXAMPLES: dict[str, Example] = {
+    example.name: example
+    for example in (
+        Example("two_link", "the paper's two-link arm (Table 1, point masses), g = 9.807 m/s²", gravity=9.807),
+        Example("ur5", "Universal Robots UR5, 6 DOF (example-robot-data)", "ur_description/urdf/ur5_robot.urdf"),
+        Example(
+            "panda",
+            "Franka Emika Panda, 7 DOF, fingers locked (example-robot-data)",
+            "panda_description/urdf/panda.urdf",
+            ("panda_finger_joint1", "panda_finger_joint2"),
+        ),
+        Example(
+            "kinova",
+            "Kinova Jaco j2s6s200, 6 DOF with three continuous joints (example-robot-data)",
+            "kinova_description/robots/kinova.urdf",
+        ),
+    )
+}
+
+
+def examples() -> list[str]:
+    """Names of the example robots that :meth:`Robot.example` loads, sorted."""
+    return sorted(EXAMPLES)
+
+
+def two_link_urdf() -> Path:
+    """Path of ``two_link.urdf``, the paper's arm, as installed with nasmc (or in the source tree)."""
+    installed = resources.files("nasmc") / "robots" / "two_link.urdf"
+    if installed.is_file():
+        return Path(str(installed))
+    source_tree = Path(__file__).resolve().parents[3] / "robots" / "two_link.urdf"
+    if source_tree.is_file():
+        return source_tree
+    raise NasmcError("two_link.urdf is missing from the nasmc installation; reinstall nasmc with `pip install .`")
+
+
+def example_urdf(name: str) -> Path:
+    """Path of an example robot's URDF.
+
+    Raises:
+        UnknownNameError: No example has that name.
+        NasmcError: example-robot-data is not installed.
+    """
+    if name not in EXAMPLES:
+        raise UnknownNameError("example robot", name, examples())
+    example = EXAMPLES[name]
+    if example.urdf is None:
+        return two_link_urdf()
+    share = example_robot_data_share()
+    if share is None:
+        raise NasmcError(
+            f"the {name!r} example needs example-robot-data; install it with `pip install example-robot-data`"
+        )
+    return share / "example-robot-data" / "robots" / example.urdf
+
+
+def load_example(name: str) -> Robot:
+    """Load an example robot (see :meth:`Robot.example`)."""
+    path = example_urdf(name)
+    example = EXAMPLES[name]
+    return Robot.from_urdf(path, locked_joints=example.locked_joints, gravity=example.gravity, name=name)
+
+
+def resolve_robot(name_or_path: str) -> Robot:
+    """An example robot by name, or a robot loaded from a URDF path (for the command line).
+
+    Raises:
+        UnknownNameError: Neither an example name nor an existing file.
+    """
+    if name_or_path in EXAMPLES:
+        return load_example(name_or_path)
+    path = Path(name_or_path)
+    if path.suffix.lower() == ".urdf" or path.exists():
+        return Robot.from_urdf(path)
+    raise UnknownNameError("robot (an example name or a URDF path)", name_or_path, examples())

@@ -1,0 +1,211 @@
+"""The paper's performance indices (Eq. 23–25, Tables 2–4) and the Lyapunov function of Eq. 4.
+
+Table 4's "maximum oscillation" and "settling time" of the torque are not defined in the paper;
+the definitions used here are measurable and documented in :func:`torque_oscillation`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ParameterError
+
+if TYPE_CHECKING:
+    from ..model.robot import Robot
+    from .result import Result
+
+#: Metric keys, in the order of the paper's tables.
+METRIC_KEYS = ("err_max_deg", "err_rms_deg", "tau_rms_nm", "tau_osc_hz", "tau_settling_s")
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Per-joint indices of one run. Errors of prismatic joints are in mm instead of degrees.
+
+    Attributes:
+        err_max_deg: max_j |Δq_i(j)| (Eq. 23) [deg], shape (ndof,).
+        err_rms_deg: sqrt(mean_j Δq_i(j)²) (Eq. 24) [deg], shape (ndof,).
+        tau_rms_nm: sqrt(mean_j τ_i(j)²) (Eq. 25) [N·m], shape (ndof,).
+        tau_osc_hz: Highest local oscillation frequency of τ (Table 4) [Hz], shape (ndof,).
+        tau_settling_s: Settling time of the oscillation's envelope (Table 4) [s], shape (ndof,).
+        error_units: "deg" or "mm" per joint.
+    """
+
+    err_max_deg: NDArray[np.float64]
+    err_rms_deg: NDArray[np.float64]
+    tau_rms_nm: NDArray[np.float64]
+    tau_osc_hz: NDArray[np.float64]
+    tau_settling_s: NDArray[np.float64]
+    error_units: tuple[str, ...]
+
+    def to_dict(self) -> dict[str, list[float]]:
+        """The metrics as lists under :data:`METRIC_KEYS`."""
+        return {key: [float(v) for v in getattr(self, key)] for key in METRIC_KEYS}
+
+
+@dataclass(frozen=True)
+class Oscillation:
+    """The oscillation of one torque signal, per window.
+
+    Attributes:
+        window_times: Centre of each window [s], shape (W,).
+        frequency: Local oscillation frequency per window [Hz], shape (W,).
+        envelope: RMS of the oscillation per window [N·m], shape (W,).
+        max_frequency: Largest local frequency [Hz].
+        settling_time: Time after which the envelope stays settled [s].
+    """
+
+    window_times: NDArray[np.float64]
+    frequency: NDArray[np.float64]
+    envelope: NDArray[np.float64]
+    max_frequency: float
+    settling_time: float
+
+
+def torque_oscillation(
+    t: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    smoothing: float = 0.01,
+    window: float = 0.1,
+    band: float = 0.05,
+    steady: float = 2.0,
+) -> Oscillation:
+    """The oscillation of a torque: its local frequency and the settling of its amplitude.
+
+    Definitions (ours; the paper gives none):
+
+    1. The oscillation is τ minus its centred moving average over ``smoothing`` seconds (a
+       low-pass whose first null is at 1/smoothing, 100 Hz by default): what an actuator must
+       follow beyond the smooth tracking torque.
+    2. In consecutive windows of ``window`` seconds, its local frequency is half its number of
+       zero crossings per second (a sinusoid of f Hz crosses zero 2f times a second), and its
+       envelope is its RMS. The maximum oscillation is the largest local frequency (Table 4,
+       "maximum oscillation").
+    3. The steady amplitude a_s is the largest envelope over the last ``steady`` seconds of the
+       run (or its last fifth, if shorter). The settling time is the end of the last window whose envelope exceeds
+       (1 + ``band``) · a_s: from then on the torque oscillates no more than it does at the end.
+       Sliding-mode chattering never dies out, so settling is to the steady chattering level,
+       not to zero.
+
+    Args:
+        t: Times, shape (N,) [s], uniformly spaced.
+        tau: Torque of one joint, shape (N,) [N·m].
+        smoothing: Moving-average length [s].
+        window: Analysis window [s]; a run shorter than that is one window.
+        band: Relative settling band.
+        steady: Length of the final stretch that defines the steady amplitude [s].
+
+    Returns:
+        The oscillation.
+    """
+    if t.shape[0] < 3:
+        raise ParameterError("t", t.shape, "needs at least three samples")
+    dt = float(t[1] - t[0])
+    width = max(1, round(smoothing / dt))
+    kernel = np.ones(width) / width
+    padded = np.pad(tau, (width // 2, width - 1 - width // 2), mode="edge")
+    oscillation = tau - np.convolve(padded, kernel, mode="valid")
+    per_window = min(max(2, round(window / dt)), oscillation.shape[0])  # a short run is one window
+    count = oscillation.shape[0] // per_window
+    blocks = oscillation[: count * per_window].reshape(count, per_window)
+    signs = np.signbit(blocks)
+    crossings = np.count_nonzero(signs[:, 1:] != signs[:, :-1], axis=1)
+    frequency = crossings / (2.0 * per_window * dt)
+    envelope = np.sqrt(np.mean(blocks**2, axis=1))
+    window_times = t[0] + (np.arange(count) + 0.5) * per_window * dt
+    tail = max(1, min(round(steady / (per_window * dt)), count // 5))
+    steady_level = float(envelope[-tail:].max())
+    outside = np.flatnonzero(envelope > (1.0 + band) * steady_level)
+    settling = float(t[0] + (outside[-1] + 1) * per_window * dt) if outside.size else float(t[0])
+    return Oscillation(window_times, frequency, envelope, float(frequency.max()), settling)
+
+
+def compute_metrics(result: Result, smoothing: float = 0.01, window: float = 0.1, band: float = 0.05) -> Metrics:
+    """Tables 2 and 4 of the paper for a run.
+
+    Args:
+        result: The run.
+        smoothing: See :func:`torque_oscillation`.
+        window: See :func:`torque_oscillation`.
+        band: See :func:`torque_oscillation`.
+
+    Returns:
+        The metrics, over all M control steps of the run (Eq. 23–25).
+    """
+    prismatic = _prismatic_joints(result)
+    scale = np.where(prismatic, 1000.0, 180.0 / np.pi)
+    error = result.error * scale
+    oscillations = [torque_oscillation(result.t, result.tau[:, i], smoothing, window, band) for i in range(result.ndof)]
+    return Metrics(
+        err_max_deg=np.abs(error).max(axis=0),
+        err_rms_deg=np.sqrt(np.mean(error**2, axis=0)),
+        tau_rms_nm=np.sqrt(np.mean(result.tau**2, axis=0)),
+        tau_osc_hz=np.array([o.max_frequency for o in oscillations]),
+        tau_settling_s=np.array([o.settling_time for o in oscillations]),
+        error_units=tuple("mm" if p else "deg" for p in prismatic),
+    )
+
+
+def lyapunov_function(result: Result, plant: Robot) -> NDArray[np.float64]:
+    """V = ½ ηᵀ M(q) η + ½ θ̃ᵀ Λ⁻¹ θ̃ (Eq. 4) along a run, θ̃ = θ − θ̂ with the plant's true θ.
+
+    Parameters with Λ = 0 are not adapted: their error is constant and left out of V (it does
+    not change V̇).
+
+    Args:
+        result: A run of :class:`nasmc.AdaptiveSlidingMode` (it records η and θ̂).
+        plant: The robot that was simulated (its M and true parameters).
+
+    Returns:
+        V at every step, shape (N,) [J].
+    """
+    if result.eta is None or result.theta_hat is None:
+        raise ParameterError("result", result.meta.get("controller"), "V needs a run that records η and θ̂")
+    settings = result.meta.get("controller_settings", {})
+    true = plant.parameters
+    if settings.get("parameters") == "base":
+        true = plant.base_parameters().from_standard(true)
+    if true.shape[0] != result.theta_hat.shape[1]:
+        raise ParameterError("plant", plant.name, "its parameters do not match the estimate's length")
+    gains = np.broadcast_to(np.asarray(settings.get("Lambda", 1.0), dtype=float), true.shape)
+    adapted = gains > 0
+    error = true - result.theta_hat
+    parameter_term = 0.5 * np.sum(error[:, adapted] ** 2 / gains[adapted], axis=1)
+    kinetic_term = np.array([0.5 * e @ plant.mass_matrix(q) @ e for q, e in zip(result.q, result.eta, strict=True)])
+    return kinetic_term + parameter_term
+
+
+def parameter_error(result: Result, plant: Robot) -> NDArray[np.float64]:
+    """‖θ̂_k − θ‖ at every step, in base-parameter coordinates, θ the plant's true parameters.
+
+    Standard parameters are not identifiable, so an error in them says little; the base
+    parameters (:meth:`nasmc.Robot.base_parameters`) are what a regressor can determine. Standard
+    estimates are mapped to base coordinates by E.
+
+    Args:
+        result: A run that records θ̂.
+        plant: The robot that was simulated.
+
+    Returns:
+        The error at every step, shape (N,) [mixed units: kg, kg·m, kg·m²].
+    """
+    if result.theta_hat is None:
+        raise ParameterError("result", result.meta.get("controller"), "the run records no parameter estimate")
+    base = plant.base_parameters()
+    estimate = result.theta_hat
+    if estimate.shape[1] == plant.parameter_count:
+        estimate = estimate @ base.matrix.T
+    if estimate.shape[1] != base.rank:
+        raise ParameterError("plant", plant.name, "its parameters do not match the estimate's length")
+    return np.linalg.norm(estimate - base.from_standard(plant.parameters), axis=1)
+
+
+def _prismatic_joints(result: Result) -> NDArray[np.bool_]:
+    kinds = result.meta.get("joint_kinds")
+    if kinds is None:
+        return np.zeros(result.ndof, dtype=bool)
+    return np.array([kind == "prismatic" for kind in kinds])

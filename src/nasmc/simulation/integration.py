@@ -1,0 +1,87 @@
+"""Fixed-step RK4 of the plant's forward dynamics (Pinocchio's ABA) with the torque held."""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from ..compiled import kernels
+from ..model.robot import Robot
+
+
+def rk4_step(robot: Robot, h: float) -> Callable[..., float]:
+    """One classical RK4 step of q̈ = ABA(q, q̇, u) with u held, for the plant ``robot``.
+
+    The returned function takes (q, dq, u, q_out, dq_out), writes the new state into q_out and
+    dq_out, and returns max |dq_out|, or nan when the new state is not finite.
+    It uses the compiled kernels of :mod:`nasmc.kernels` when enabled.
+    """
+    if kernels.enabled():
+        return rk4_compiled(robot, h)
+    return rk4_plain(robot, h)
+
+
+def rk4_plain(robot: Robot, h: float) -> Callable[..., float]:
+    """The RK4 step in plain NumPy: the reference the compiled step is tested against."""
+    model, data, config = robot.model, robot.data, robot.configuration_function()
+    aba = pin.aba
+    half, sixth = 0.5 * h, h / 6.0
+
+    def step(
+        q: NDArray[np.float64],
+        dq: NDArray[np.float64],
+        u: NDArray[np.float64],
+        q_out: NDArray[np.float64],
+        dq_out: NDArray[np.float64],
+    ) -> float:
+        a1 = aba(model, data, config(q), dq, u)
+        q2, v2 = q + half * dq, dq + half * a1
+        a2 = aba(model, data, config(q2), v2, u)
+        q3, v3 = q + half * v2, dq + half * a2
+        a3 = aba(model, data, config(q3), v3, u)
+        q4, v4 = q + h * v3, dq + h * a3
+        a4 = aba(model, data, config(q4), v4, u)
+        q_out[:] = q + sixth * (dq + 2.0 * (v2 + v3) + v4)
+        dq_out[:] = dq + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+        finite = np.all(np.isfinite(q_out)) and np.all(np.isfinite(dq_out))
+        return float(np.abs(dq_out).max()) if finite else np.nan
+
+    return step
+
+
+def rk4_compiled(robot: Robot, h: float) -> Callable[..., float]:
+    """The RK4 step with its vector arithmetic in compiled kernels."""
+    model, data = robot.model, robot.data
+    aba, stage, finish = pin.aba, kernels.rk4_stage, kernels.rk4_finish
+    half = 0.5 * h
+    q2, v2, q3, v3, q4, v4 = (np.zeros(robot.ndof) for _ in range(6))
+    if robot.has_continuous_joints:
+        config = robot.configuration_function()
+
+        def evaluate(q: NDArray[np.float64], dq: NDArray[np.float64], u: NDArray[np.float64]) -> Any:
+            return aba(model, data, config(q), dq, u)
+    else:
+        evaluate = functools.partial(aba, model, data)  # q is the configuration: no Python frame
+
+    def step(
+        q: NDArray[np.float64],
+        dq: NDArray[np.float64],
+        u: NDArray[np.float64],
+        q_out: NDArray[np.float64],
+        dq_out: NDArray[np.float64],
+    ) -> float:
+        a1 = evaluate(q, dq, u)
+        stage(q, dq, dq, a1, half, q2, v2)
+        a2 = evaluate(q2, v2, u)
+        stage(q, dq, v2, a2, half, q3, v3)
+        a3 = evaluate(q3, v3, u)
+        stage(q, dq, v3, a3, h, q4, v4)
+        a4 = evaluate(q4, v4, u)
+        return finish(q, dq, v2, v3, v4, a1, a2, a3, a4, h, q_out, dq_out)
+
+    return step

@@ -1,0 +1,187 @@
+"""``nasmc bench``: how fast the controller and the simulator are, measured on this machine.
+
+Every time is a median over repeats, and every ratio is between numbers measured in the same
+run. The reference for the ratio is ``benchmarks/numpy_port.py``, a plain NumPy port of the
+paper's closed-form two-link controller and plant.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import platform
+import statistics
+import time
+from collections.abc import Callable
+from importlib import resources
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from ..compiled import kernels
+from ..errors import NasmcError, ParameterError
+from ..model.catalog import load_example
+from ..model.robot import Robot
+from ..simulation.simulator import simulate
+from . import paper
+from .scenarios import Scenario, scenario
+
+#: The paper's Table 3 figure [µs per call], the target for the two-link controller.
+PAPER_US_PER_CALL = 6.2
+#: The controller benchmarked on every arm.
+ADAPTIVE = "adaptive_sliding_mode"
+
+
+def preset(robot: Robot) -> Scenario:
+    """The arm's nominal preset scenario (:func:`nasmc.scenarios.scenario`): its reference and gains."""
+    return scenario(robot, kind="nominal")
+
+
+def numpy_port() -> ModuleType:
+    """The NumPy port of ``benchmarks/numpy_port.py`` (shipped inside the package too)."""
+    candidates = [
+        Path(str(resources.files("nasmc") / "_benchmarks" / "numpy_port.py")),
+        Path(__file__).resolve().parents[3] / "benchmarks" / "numpy_port.py",
+    ]
+    for path in candidates:
+        if path.is_file():
+            spec = importlib.util.spec_from_file_location("nasmc_numpy_port", path)
+            module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+            spec.loader.exec_module(module)  # type: ignore[union-attr]
+            return module
+    raise NasmcError("benchmarks/numpy_port.py is missing from this installation; reinstall nasmc")
+
+
+def controller_us_per_call(controller: Any, robot: Robot, calls: int = 20_000, seed: int = 0) -> float:
+    """Median time of one ``controller.step`` [µs], over batches of calls after a warm-up.
+
+    The states are random (seeded) and cycled, so no call sees a cached input.
+    """
+    rng = np.random.default_rng(seed)
+    states = [
+        tuple(np.ascontiguousarray(v) for v in (*robot.random_state(rng), *robot.random_state(rng))) for _ in range(64)
+    ]
+    step = controller.step
+    for q, dq, _, q_d, dq_d, ddq_d in states * 20:  # warm-up (and numba compilation)
+        step(q, dq, q_d, dq_d, ddq_d, 1e-4)
+    batch = 1000
+    medians = []
+    for _ in range(max(1, calls // batch)):
+        start = time.perf_counter()
+        for i in range(batch):
+            q, dq, _, q_d, dq_d, ddq_d = states[i & 63]
+            step(q, dq, q_d, dq_d, ddq_d, 1e-4)
+        medians.append((time.perf_counter() - start) / batch * 1e6)
+    return statistics.median(medians)
+
+
+def _median_seconds(run: Callable[[], Any], repeat: int) -> float:
+    seconds = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        run()
+        seconds.append(time.perf_counter() - start)
+    return statistics.median(seconds)
+
+
+def describe_machine() -> str:
+    """A one-line description of this machine and the software measured."""
+    import pinocchio
+
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    compiled = "numba kernels" if kernels.enabled() else "plain NumPy (no numba)"
+    return (
+        f"{model}, {os.cpu_count()} cores; Python {platform.python_version()}, NumPy {np.__version__}, "
+        f"Pinocchio {pinocchio.__version__}, {compiled}"
+    )
+
+
+def run_benchmarks(
+    duration: float = paper.DURATION,
+    repeat: int = 3,
+    calls: int = 20_000,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Measure everything ``nasmc bench`` reports.
+
+    Args:
+        duration: Simulated time of the whole-run benchmarks [s] (20 s is the paper's).
+        repeat: Repeats of each whole run; the median is reported.
+        calls: Controller calls per controller measurement.
+        progress: Called with a short label before each measurement.
+
+    Returns:
+        The JSON-ready report (see the README's table for the keys).
+    """
+    if not duration > 0 or repeat < 1 or calls < 1000:
+        raise ParameterError(
+            "duration/repeat/calls", (duration, repeat, calls), "use duration > 0, repeat >= 1 and calls >= 1000"
+        )
+    say = progress or (lambda _: None)
+    report: dict[str, Any] = {"controller_us": {}, "realtime_factor": {}}
+    for name in ("two_link", "ur5", "panda"):
+        say(f"controller on {name}")
+        robot = load_example(name)
+        controller = paper.controller(robot) if name == "two_link" else preset(robot).controller(ADAPTIVE)
+        report["controller_us"][name] = controller_us_per_call(controller, robot, calls)
+
+    say(f"paper run ({duration:g} s at 10 kHz)")
+    paper.run(duration=min(duration, 0.1))  # warm-up
+    nasmc_seconds = _median_seconds(lambda: paper.run(duration=duration), repeat)
+    report["realtime_factor"]["paper"] = duration / nasmc_seconds
+
+    say(f"panda run ({duration:g} s at 1 kHz)")
+    panda = preset(load_example("panda"))
+
+    def panda_run() -> Any:
+        return simulate(panda.plant, panda.controller(ADAPTIVE), panda.reference, duration, 1000.0)
+
+    panda_seconds = _median_seconds(panda_run, repeat)
+    report["realtime_factor"]["panda_1khz"] = duration / panda_seconds
+
+    say(f"NumPy port of the paper run ({duration:g} s at 10 kHz)")
+    port = numpy_port()
+    steps = round(duration * paper.CONTROL_RATE)
+    disturbance = paper.disturbance(0).torque(np.arange(steps) / paper.CONTROL_RATE)
+    port_controller = port.Controller(np.zeros(5))
+    port_us = controller_us_per_call(port_controller, load_example("two_link"), calls)
+    port_seconds = _median_seconds(lambda: port.simulate(duration, paper.CONTROL_RATE, disturbance), repeat)
+    report["numpy_port"] = {"controller_us": port_us, "realtime_factor": duration / port_seconds}
+    report["speedup_vs_numpy_port"] = port_seconds / nasmc_seconds
+    report["controller_speedup_vs_numpy_port"] = port_us / report["controller_us"]["two_link"]
+    report["paper_us_per_call"] = PAPER_US_PER_CALL
+    report["seconds"] = {"paper": nasmc_seconds, "panda_1khz": panda_seconds, "numpy_port": port_seconds}
+    report["duration_s"] = duration
+    report["repeat"] = repeat
+    report["machine"] = describe_machine()
+    return report
+
+
+def format_report(report: dict[str, Any]) -> str:
+    """The report as a small text table."""
+    controller = report["controller_us"]
+    factor = report["realtime_factor"]
+    port = report["numpy_port"]
+    lines = [
+        f"Machine: {report['machine']}",
+        f"Medians of {report['repeat']} runs of {report['duration_s']:g} s simulated; controller: median µs per call.",
+        "",
+        f"{'controller, two_link [µs/call]':38s}{controller['two_link']:10.2f}   (paper: {PAPER_US_PER_CALL} µs)",
+        f"{'controller, ur5 [µs/call]':38s}{controller['ur5']:10.2f}",
+        f"{'controller, panda [µs/call]':38s}{controller['panda']:10.2f}",
+        f"{'paper run, 10 kHz [× real time]':38s}{factor['paper']:10.2f}",
+        f"{'panda run, 1 kHz [× real time]':38s}{factor['panda_1khz']:10.2f}",
+        f"{'NumPy port: controller [µs/call]':38s}{port['controller_us']:10.2f}",
+        f"{'NumPy port: paper run [× real time]':38s}{port['realtime_factor']:10.2f}",
+        f"{'paper run speed-up vs NumPy port':38s}{report['speedup_vs_numpy_port']:10.2f}",
+    ]
+    return "\n".join(lines)
