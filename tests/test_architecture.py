@@ -9,6 +9,7 @@ loads its view on use).
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -157,3 +158,32 @@ def test_the_reader_finds_upward_and_ignores_lazy_imports() -> None:
     found = import_time_imports(SOURCE / "model" / "example.py", text)
     assert found == {"nasmc.simulation.simulator", "nasmc.model.robot"}
     assert rank("nasmc.simulation.simulator") > LAYERS["model"]
+
+
+def _documented_modules() -> set[str]:
+    """Module paths (relative to the package) that docs/architecture.md lists, by layer section."""
+    text = (SOURCE.parents[1] / "docs" / "architecture.md").read_text()
+    modules = text.split("## Modules", 1)[1].split("\n## ", 1)[0]
+    found: set[str] = set()
+    package = ""
+    for line in modules.splitlines():
+        header = re.match(r"Layer \d+, `(\w+)/`", line)
+        if header:
+            package = header.group(1) + "/"
+        for name in re.findall(r"`([\w/]+\.py)`", line):
+            found.add(name if "/" in name or not package else package + name)
+    return found
+
+
+def test_architecture_doc_lists_every_module() -> None:
+    if not (SOURCE.parents[1] / "docs" / "architecture.md").exists():
+        pytest.skip("docs/ is not beside the installed package")
+    documented = _documented_modules()
+    missing = [
+        str(path.relative_to(SOURCE))
+        for path in MODULES
+        if path.name not in ("__init__.py", "__main__.py") and str(path.relative_to(SOURCE)) not in documented
+    ]
+    stale = sorted(name for name in documented if not (SOURCE / name).exists())
+    assert not missing, f"docs/architecture.md does not list: {missing}"
+    assert not stale, f"docs/architecture.md lists modules that do not exist: {stale}"
