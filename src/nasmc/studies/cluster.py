@@ -1,0 +1,228 @@
+"""Where a study's batches run: a Dask cluster (a local one by default) or the calling process.
+
+:func:`connect` gives a :class:`Runner`: with ``workers=0`` the batches run in this process, one
+after the other; otherwise on Dask. Without an address nasmc starts a ``LocalCluster`` of one
+single-threaded worker process per core on 127.0.0.1 (dashboard off) and closes it afterwards;
+with ``scheduler="tcp://HOST:PORT"`` (or the ``NASMC_SCHEDULER`` environment variable) it uses
+an existing cluster, whose workers must have nasmc installed. Before anything runs, every worker
+is asked to import nasmc (:meth:`Runner.check_workers`), so that a worker that cannot is one clear
+error, not a failed task. Dask runs the tasks of a worker that dies again on another one.
+
+:class:`Progress` shows runs done / total, failures and the time left on stderr: a tqdm bar on
+a terminal, a line every few seconds otherwise.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import sys
+import time
+import uuid
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, TextIO
+
+from ..errors import ClusterError
+
+#: Environment variable with the default scheduler address.
+SCHEDULER_VARIABLE = "NASMC_SCHEDULER"
+#: How long to try to reach a scheduler [s].
+CONNECT_TIMEOUT = 5.0
+#: How long to wait for a scheduler's first worker [s].
+WORKER_TIMEOUT = 30.0
+#: Seconds between progress lines when stderr is not a terminal.
+LINE_INTERVAL = 5.0
+
+
+def _probe() -> str:  # pragma: no cover - replaced below by a by-value copy
+    raise NotImplementedError
+
+
+# A lambda is pickled by value (cloudpickle): the worker runs it without importing nasmc first,
+# so a worker without nasmc answers with its ImportError instead of failing to unpickle the task.
+_probe = eval("lambda: __import__('nasmc').__version__")
+
+
+class Runner:
+    """Runs batches of a study: on a Dask client, or in this process (``client`` None).
+
+    Attributes:
+        client: The ``distributed.Client``, or None for the calling process.
+        address: The scheduler's address, ``"local"`` for a LocalCluster nasmc started, or
+            ``"serial"``.
+        workers: The number of worker threads the batches are spread over.
+    """
+
+    def __init__(self, client: Any, address: str, workers: int) -> None:
+        self.client = client
+        self.address = address
+        self.workers = workers
+
+    def check_workers(self) -> None:
+        """Ask every worker to import nasmc, and compare its version with ours.
+
+        Raises:
+            ClusterError: A worker cannot import nasmc or has another version.
+        """
+        if self.client is None:
+            return
+        from .. import __version__
+
+        try:
+            versions = self.client.run(_probe)
+        except Exception as error:  # the worker's own exception, re-raised here
+            raise ClusterError(
+                self.address,
+                f"a worker cannot import nasmc ({type(error).__name__}: {error}); install nasmc {__version__} "
+                "in the environment the workers run in; nothing ran",
+            ) from None
+        wrong = {worker: version for worker, version in versions.items() if version != __version__}
+        if wrong:
+            worker, version = next(iter(wrong.items()))
+            raise ClusterError(
+                self.address, f"worker {worker} has nasmc {version}, this process {__version__}; nothing ran"
+            )
+
+    def map_batches(
+        self,
+        function: Callable[..., list[dict[str, Any]]],
+        batches: Sequence[Sequence[Any]],
+        arguments: tuple[Any, ...],
+        done: Callable[[int, list[dict[str, Any]]], None],
+    ) -> None:
+        """Run ``function(*arguments[:1], batch, *arguments[1:])`` for every batch; ``done`` as each finishes.
+
+        Batches finish in any order; ``done(i, rows)`` gets the batch's index. Ctrl-C cancels the
+        batches in flight and re-raises.
+        """
+        first, rest = arguments[0], arguments[1:]
+        if self.client is None:
+            for index, batch in enumerate(batches):
+                done(index, function(first, batch, *rest))
+            return
+        from distributed import as_completed
+
+        tag = uuid.uuid4().hex[:8]
+        futures = {
+            self.client.submit(function, first, batch, *rest, key=f"nasmc-batch-{tag}-{index}", pure=False): index
+            for index, batch in enumerate(batches)
+        }
+        try:
+            for future in as_completed(futures):
+                done(futures[future], future.result())
+        except BaseException:
+            self.client.cancel(list(futures))
+            raise
+
+
+@contextlib.contextmanager
+def connect(workers: int | None = None, scheduler: str | None = None) -> Iterator[Runner]:
+    """A :class:`Runner` for the duration of a ``with`` block.
+
+    Args:
+        workers: 0 runs in this process; for a LocalCluster the number of worker processes
+            (default one per core); with a scheduler, the number of its workers to wait for
+            (default 1).
+        scheduler: ``tcp://HOST:PORT`` of an existing scheduler; default ``$NASMC_SCHEDULER``,
+            else a LocalCluster.
+
+    Raises:
+        ClusterError: The scheduler cannot be reached, has no workers, or its workers cannot run
+            nasmc (nothing has run).
+    """
+    address = scheduler or os.environ.get(SCHEDULER_VARIABLE) or None
+    if workers is not None and workers < 0:
+        raise ClusterError(address or "local", f"--workers {workers}: use 0 (this process) or more")
+    if workers == 0 and address is None:
+        yield Runner(None, "serial", 1)
+        return
+    from distributed import Client, LocalCluster
+
+    if address is None:
+        count = workers or os.cpu_count() or 1
+        with (
+            LocalCluster(
+                n_workers=count,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address="127.0.0.1:0",  # Dask's HTTP endpoint on a free loopback port
+                scheduler_kwargs={"dashboard": False},  # no dashboard
+                silence_logs=logging.ERROR,
+            ) as cluster,
+            Client(cluster) as client,
+        ):
+            runner = Runner(client, "local", count)
+            runner.check_workers()
+            yield runner
+        return
+    try:
+        client = Client(address, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as error:
+        raise ClusterError(address, f"cannot be reached ({type(error).__name__}: {error}); nothing ran") from None
+    with client:
+        try:
+            client.wait_for_workers(max(1, workers or 1), timeout=WORKER_TIMEOUT)
+        except TimeoutError:
+            raise ClusterError(address, f"no workers joined within {WORKER_TIMEOUT:g} s; nothing ran") from None
+        threads = sum(client.nthreads().values())
+        runner = Runner(client, address, threads)
+        runner.check_workers()
+        yield runner
+
+
+class Progress:
+    """Runs done / total, failures and the time left, on stderr.
+
+    Args:
+        total: Runs in the study.
+        done: Runs already finished (a resumed study).
+        label: What is running (e.g. ``"nasmc sweep"``).
+        mode: ``"bar"`` (tqdm), ``"lines"`` (a line every few seconds), ``"auto"`` (bar on a
+            terminal, lines otherwise) or None (quiet).
+        stream: Where to write; default stderr.
+    """
+
+    def __init__(
+        self, total: int, done: int = 0, label: str = "runs", mode: str | None = "auto", stream: TextIO | None = None
+    ) -> None:
+        self.stream = stream or sys.stderr
+        if mode == "auto":
+            mode = "bar" if self.stream.isatty() else "lines"
+        self.mode = mode
+        self.total, self.done, self.failed, self.label = total, done, 0, label
+        self._start, self._start_done = time.monotonic(), done
+        self._last_line = 0.0
+        self._bar = None
+        if mode == "bar":
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=total, initial=done, desc=label, unit="run", file=self.stream, dynamic_ncols=True)
+            self._bar.set_postfix(failed=0)
+
+    def update(self, runs: int, failed: int) -> None:
+        """Count ``runs`` more finished runs, ``failed`` of which diverged or failed."""
+        self.done += runs
+        self.failed += failed
+        if self._bar is not None:
+            self._bar.update(runs)
+            self._bar.set_postfix(failed=self.failed)
+        elif self.mode == "lines":
+            now = time.monotonic()
+            if now - self._last_line >= LINE_INTERVAL or self.done >= self.total:
+                self._last_line = now
+                print(self.line(), file=self.stream, flush=True)
+
+    def line(self) -> str:
+        """One line: done / total, failures and the time left."""
+        elapsed = time.monotonic() - self._start
+        fresh = self.done - self._start_done
+        left = (self.total - self.done) * elapsed / fresh if fresh else float("nan")
+        remaining = f"~{left:.0f} s left" if left == left else "time left unknown"
+        return f"{self.label}: {self.done}/{self.total} runs, {self.failed} failed, {remaining}"
+
+    def close(self) -> None:
+        """Finish the bar."""
+        if self._bar is not None:
+            self._bar.close()

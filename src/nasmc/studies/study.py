@@ -1,0 +1,221 @@
+"""Studies at scale: many runs of one scenario with varied factors, on Dask, as one table.
+
+A study (:class:`~nasmc.studies.study_definition.Study`, from a mapping, a TOML or a JSON file)
+is a base scenario and the factors varied over it. :func:`study` runs it: the runs go out in
+batches to a Dask cluster (a LocalCluster with one worker process per core by default, or an
+existing scheduler), every worker builds the base scenario once, every run's seed comes from the
+study seed and the run's sample point, and each batch's rows are written as a Parquet part as
+soon as it finishes. The same study gives the same table, row for row, on 1, 2 or N workers
+(only the timing columns, :data:`~nasmc.studies.study_worker.TIMING_COLUMNS`, differ).
+
+Example::
+
+    import nasmc
+    table = nasmc.study({
+        "robot": "two_link", "duration": 2.0, "sampling": "lhs", "samples": 32,
+        "factors": {"mass_scale": {"low": 0.7, "high": 1.3}, "vibration_seed": "spawn"},
+    }, out="mc_two_link").table
+
+Each row: the run, its sample point, controller and seed, the factor values, ``status``
+(ok / diverged / failed), ``diverged_at_s``, ``diverged_joint`` and ``cause``, and per joint
+(``COLUMN.JOINT``) and worst over the joints (``COLUMN``) max |Δq| and rms Δq [deg, mm for a
+prismatic joint], rms τ [N·m], TV(τ) [N·m/s] and the saturation share; the parameter error, the
+controller's µs per call and the run's wall time [s].
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from . import study_worker
+from .cluster import Progress, Runner, connect
+from .storage import StudyFolder
+from .study_definition import RunSpec, Study, load_study, parse_study
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["Study", "StudyResult", "load_study", "parse_study", "run_study", "study"]
+
+#: Batches per worker when the batch size is chosen automatically (load balance vs overhead).
+BATCHES_PER_WORKER = 4
+#: Largest automatic batch.
+MAX_BATCH = 32
+
+
+@dataclass
+class StudyResult:
+    """A finished study.
+
+    Attributes:
+        study: The definition.
+        table: One row per run, in run order (see the module docstring for the columns).
+        folder: The study folder, or None if nothing was written.
+        files: The files of the whole table (results.parquet, results.csv).
+        seconds: Wall time of this call [s].
+        runs_done: Runs executed by this call (less than the table's rows after a resume).
+        workers: Worker threads the runs were spread over.
+        address: The scheduler (``"local"``, ``"serial"`` or its address).
+    """
+
+    study: Study
+    table: pd.DataFrame
+    folder: Path | None = None
+    files: list[Path] = field(default_factory=list)
+    seconds: float = 0.0
+    runs_done: int = 0
+    workers: int = 1
+    address: str = "serial"
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready counts: runs, diverged, failed, throughput, where it ran and the files."""
+        status = self.table["status"] if "status" in self.table else []
+        return {
+            "study": self.study.name or None,
+            "robot": self.study.robot,
+            "scenario": self.study.scenario,
+            "digest": self.study.digest(),
+            "runs": len(self.table),
+            "runs_done": self.runs_done,
+            "diverged": int((status == "diverged").sum()) if len(status) else 0,
+            "failed": int((status == "failed").sum()) if len(status) else 0,
+            "seconds": self.seconds,
+            "runs_per_second": self.runs_done / self.seconds if self.seconds > 0 else None,
+            "workers": self.workers,
+            "scheduler": self.address,
+            "folder": None if self.folder is None else str(self.folder),
+            "files": [str(path) for path in self.files],
+        }
+
+
+def study(
+    definition: Study | Mapping[str, Any] | str | Path,
+    out: str | Path | None = None,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    force: bool = False,
+    keep_runs: bool = False,
+    progress: str | None = "auto",
+    runner: Runner | None = None,
+) -> StudyResult:
+    """Run a study and return its table.
+
+    Args:
+        definition: A :class:`Study`, a mapping of study keys, or a TOML / JSON file.
+        out: The study folder (rows are written there as batches finish), or None.
+        workers: 0 runs in this process; else Dask workers (default one per core).
+        scheduler: ``tcp://HOST:PORT`` of an existing Dask scheduler (default
+            ``$NASMC_SCHEDULER``, else a LocalCluster).
+        resume: Continue the study in ``out``, skipping finished runs.
+        force: Start afresh in a folder holding an earlier study.
+        keep_runs: Save every run's result in ``out/runs`` (the workers must see that folder).
+        progress: ``"auto"``, ``"bar"``, ``"lines"`` or None; see :class:`Progress`.
+        runner: An open :class:`Runner` to use (several studies on one cluster).
+
+    Returns:
+        The study's result.
+
+    Raises:
+        StudyError: A bad definition, or a resume folder of another study.
+        OutputExistsError: ``out`` holds files and neither ``resume`` nor ``force``.
+        ClusterError: The scheduler cannot be reached or its workers cannot run nasmc (nothing ran).
+    """
+    if isinstance(definition, str | Path):
+        chosen = load_study(definition)
+    else:
+        chosen = parse_study(definition)
+    if keep_runs and out is None:
+        from ..errors import StudyError
+
+        raise StudyError("keep_runs", "needs a study folder (out / --out) to keep the runs in")
+    study_worker.check_study(chosen)  # the robot, bodies, gains: before anything is written
+    folder = None if out is None else StudyFolder.open(out, chosen, resume=resume, force=force)
+    if runner is not None:
+        return run_study(chosen, runner, folder, keep_runs=keep_runs, progress=progress)
+    with connect(workers, scheduler) as opened:
+        return run_study(chosen, opened, folder, keep_runs=keep_runs, progress=progress)
+
+
+def run_study(
+    chosen: Study,
+    runner: Runner,
+    folder: StudyFolder | None,
+    *,
+    keep_runs: bool = False,
+    progress: str | Callable[[int, int], None] | None = "auto",
+) -> StudyResult:
+    """Run a validated study's remaining runs on an open runner (see :func:`study`)."""
+    start = time.perf_counter()
+    runs = chosen.runs()
+    done = set() if folder is None else set(folder.done)
+    todo = [run for run in runs if run.index not in done]
+    if folder is not None:
+        folder.start()
+    kept = None
+    if keep_runs and folder is not None:
+        folder.runs_folder.mkdir(parents=True, exist_ok=True)
+        kept = str(folder.runs_folder.resolve())
+    batches = _batches(todo, chosen.batch_size, runner.workers)
+    rows: list[dict[str, Any]] = []
+    label = f"study {chosen.name or chosen.robot}"
+    bar = Progress(len(runs), len(runs) - len(todo), label, progress) if isinstance(progress, str) else None
+
+    def finished(_: int, batch_rows: list[dict[str, Any]]) -> None:
+        if folder is not None:
+            folder.write_part(batch_rows)
+        rows.extend(batch_rows)
+        failed = sum(row["status"] != "ok" for row in batch_rows)
+        if bar is not None:
+            bar.update(len(batch_rows), failed)
+        elif callable(progress):
+            progress(len(batch_rows), failed)
+
+    try:
+        plain = [[_plain_run(run) for run in batch] for batch in batches]
+        runner.map_batches(study_worker.run_batch, plain, (chosen.to_dict(), kept), finished)
+    finally:
+        if bar is not None:
+            bar.close()
+    files: list[Path] = []
+    if folder is not None:
+        table, files = folder.finish()
+    else:
+        import pandas as pd
+
+        table = pd.DataFrame(rows).sort_values("run", ignore_index=True) if rows else pd.DataFrame()
+    return StudyResult(
+        study=chosen,
+        table=table,
+        folder=None if folder is None else folder.path,
+        files=files,
+        seconds=time.perf_counter() - start,
+        runs_done=len(todo),
+        workers=runner.workers,
+        address=runner.address,
+    )
+
+
+def _plain_run(run: RunSpec) -> dict[str, Any]:
+    return {
+        "index": run.index,
+        "point": run.point,
+        "controller": run.controller,
+        "factors": dict(run.factors),
+        "seed": run.seed,
+    }
+
+
+def _batches(runs: list[RunSpec], size: int | None, workers: int) -> list[list[RunSpec]]:
+    """Consecutive runs in batches: ``size`` each, or about BATCHES_PER_WORKER per worker."""
+    if not runs:
+        return []
+    if size is None:
+        size = max(1, min(MAX_BATCH, math.ceil(len(runs) / (BATCHES_PER_WORKER * max(1, workers)))))
+    return [runs[i : i + size] for i in range(0, len(runs), size)]

@@ -1,0 +1,514 @@
+"""What a study is: a base scenario, the factors varied over it, and how they are sampled.
+
+A study runs one base scenario (:func:`nasmc.studies.scenarios.scenario` of a robot, of a kind)
+many times with some of its inputs changed. Each input that changes is a *factor*; the study
+samples the factors on a grid, at random or on a Latin hypercube (:mod:`scipy.stats.qmc`), every
+sample point with every controller of the study. The definition is plain data (a mapping, a TOML
+or JSON file), so that it can be hashed, stored beside the results and sent to Dask workers.
+
+Factors (every one optional; a factor left out keeps the base scenario's value):
+
+========================  ==========================================================================
+``mass_scale``            the plant's inertias over the model's, 1 + δ (every body) [-]
+``mass_scale.BODY``       an extra factor on one body (a name of :attr:`Robot.body_names`) [-]
+``payload_mass``          the payload carried mid-run [kg] (its times: the base scenario's, else
+                          30 % to 70 % of the run)
+``payload_x/_y/_z``       the payload's position in the last joint's frame [m]
+``vibration_seed``        seed of the Gaussian vibration, or ``"spawn"``: a seed per sample point
+                          from the study seed (``SeedSequence(seed, spawn_key=(point,))``)
+``vibration_level``       factor on the vibration's standard deviation [-]
+``position_noise``        standard deviation of the measured q [rad]
+``velocity_noise``        standard deviation of the measured q̇ [rad/s]
+``delay_steps``           measurement delay [control periods]
+``control_rate``          controller rate [Hz]; the base scenario's gains are kept
+``gain_scale.KEY``        factor on the controller's gain ``KEY`` (K1, K2, sigma, Lambda, Kp, Kd, ...)
+``controller``            the controllers (same as the top-level ``controllers``)
+========================  ==========================================================================
+
+A factor's value is a number (fixed), a list (its levels), or a table ``{low, high}`` with
+optional ``count`` (grid points, required on a grid) and ``log = true`` (log-spaced / log-uniform).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import StudyError
+
+#: How the factors are sampled.
+SAMPLINGS = ("grid", "random", "lhs")
+#: Base scenario kinds: those of :func:`nasmc.studies.scenarios.scenario`, and ``"paper"`` (the
+#: paper's own study: exact plant, its τ_l and τ_v, its gains with θ̂(0) = 0).
+STUDY_KINDS = ("uncertain", "nominal", "paper")
+#: Factors with fixed names, and the lower bound of their values (None: any number).
+SCALAR_FACTORS: dict[str, tuple[float | None, bool]] = {
+    # name: (lower bound, integer)
+    "mass_scale": (0.0, False),
+    "payload_mass": (0.0, False),
+    "payload_x": (None, False),
+    "payload_y": (None, False),
+    "payload_z": (None, False),
+    "vibration_seed": (0.0, True),
+    "vibration_level": (0.0, False),
+    "position_noise": (0.0, False),
+    "velocity_noise": (0.0, False),
+    "delay_steps": (0.0, True),
+    "control_rate": (0.0, False),
+}
+#: Factor families with a name after the dot: ``mass_scale.BODY`` and ``gain_scale.KEY``.
+FAMILY_FACTORS = ("mass_scale", "gain_scale")
+#: Gains that ``gain_scale.KEY`` may scale (the numeric keyword arguments of the control laws).
+SCALABLE_GAINS = ("Kp", "Kd", "K1", "K2", "sigma", "Lambda", "boundary", "leakage")
+#: Keys of a study definition.
+KEYS = (
+    "name",
+    "robot",
+    "scenario",
+    "derived",
+    "duration",
+    "control_rate",
+    "controllers",
+    "sampling",
+    "samples",
+    "seed",
+    "factors",
+    "gains",
+    "gains_file",
+    "batch_size",
+)
+#: Keys of a factor's range table.
+RANGE_KEYS = ("low", "high", "count", "log", "values")
+#: Spawn-key word reserved for the design's random numbers (sample points use 0, 1, 2, ...).
+DESIGN_STREAM = 2**31
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One varied input of a study.
+
+    Attributes:
+        name: The factor's name (see the module docstring).
+        levels: Its values when it takes a list (or one fixed value), else None.
+        low: Lower end of its range, or None.
+        high: Upper end of its range, or None.
+        count: Grid points over the range, or None.
+        log: Log-spaced grid / log-uniform samples over the range.
+        integer: Values are rounded to whole numbers.
+    """
+
+    name: str
+    levels: tuple[Any, ...] | None = None
+    low: float | None = None
+    high: float | None = None
+    count: int | None = None
+    log: bool = False
+    integer: bool = False
+
+    @property
+    def varies(self) -> bool:
+        """Whether the factor takes more than one value."""
+        return self.levels is None or len(self.levels) > 1
+
+    def grid(self) -> tuple[Any, ...]:
+        """The factor's values on a grid."""
+        if self.levels is not None:
+            return self.levels
+        if self.count is None:
+            raise StudyError(f"factors.{self.name}", "a range on a grid needs count (the number of grid points)")
+        low, high = float(self.low), float(self.high)  # type: ignore[arg-type]
+        points = np.geomspace(low, high, self.count) if self.log else np.linspace(low, high, self.count)
+        return tuple(self._cast(v) for v in points)
+
+    def sample(self, u: float) -> Any:
+        """The factor's value at u ∈ [0, 1) (uniform, log-uniform, or a level chosen by u)."""
+        if self.levels is not None:
+            return self.levels[min(int(u * len(self.levels)), len(self.levels) - 1)]
+        low, high = float(self.low), float(self.high)  # type: ignore[arg-type]
+        value = math.exp(math.log(low) + u * (math.log(high) - math.log(low))) if self.log else low + u * (high - low)
+        return self._cast(value)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The factor as it would be written in a study file."""
+        if self.levels is not None:
+            return {"values": list(self.levels)}
+        spec: dict[str, Any] = {"low": self.low, "high": self.high}
+        if self.count is not None:
+            spec["count"] = self.count
+        if self.log:
+            spec["log"] = True
+        return spec
+
+    def _cast(self, value: float) -> Any:
+        return round(value) if self.integer else float(value)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a study: its index, sample point, controller, factor values and seeds.
+
+    Attributes:
+        index: Position in the study's table (sample point × controllers + controller).
+        point: The sample point (runs of different controllers at one point share it).
+        controller: The controller's name.
+        factors: The factor values of the point, by name.
+        seed: The run's seed word, from ``SeedSequence(study seed, spawn_key=(point,))``.
+    """
+
+    index: int
+    point: int
+    controller: str
+    factors: Mapping[str, Any]
+    seed: int
+
+
+@dataclass(frozen=True)
+class Study:
+    """A study definition; build it with :func:`parse_study` or :func:`load_study`.
+
+    Attributes:
+        robot: An example name or a URDF path.
+        factors: The varied inputs, in definition order.
+        scenario: The base scenario's kind (:data:`STUDY_KINDS`).
+        derived: Derive the base scenario from the robot even if it has a preset.
+        duration: Simulated time of each run [s], or None for the scenario's.
+        control_rate: Base controller rate [Hz] (the gains are designed for it), or None.
+        controllers: The controllers run at every sample point.
+        sampling: ``"grid"``, ``"random"`` or ``"lhs"``.
+        samples: Sample points for random and Latin-hypercube sampling.
+        seed: The study seed (design and per-point seeds).
+        gains: Gains that replace the scenario's, by controller name.
+        name: A label.
+        batch_size: Runs per Dask task (None: chosen from the number of workers); not part of
+            the definition's hash.
+        robot_digest: SHA-256 of the URDF file when ``robot`` is a path (part of the hash).
+    """
+
+    robot: str
+    factors: tuple[Factor, ...] = ()
+    scenario: str = "uncertain"
+    derived: bool = False
+    duration: float | None = None
+    control_rate: float | None = None
+    controllers: tuple[str, ...] = ("adaptive_sliding_mode",)
+    sampling: str = "grid"
+    samples: int | None = None
+    seed: int = 0
+    gains: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    name: str = ""
+    batch_size: int | None = None
+    robot_digest: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The definition as JSON-ready data (what :func:`parse_study` reads back)."""
+        data: dict[str, Any] = {
+            "name": self.name,
+            "robot": self.robot,
+            "scenario": self.scenario,
+            "derived": self.derived,
+            "duration": self.duration,
+            "control_rate": self.control_rate,
+            "controllers": list(self.controllers),
+            "sampling": self.sampling,
+            "samples": self.samples,
+            "seed": self.seed,
+            "factors": {factor.name: factor.to_dict() for factor in self.factors},
+            "gains": {name: dict(values) for name, values in self.gains.items()},
+        }
+        if self.batch_size is not None:
+            data["batch_size"] = self.batch_size
+        return data
+
+    def digest(self) -> str:
+        """SHA-256 of what determines the table (everything but the name and batch size)."""
+        data = self.to_dict()
+        data.pop("name")
+        data.pop("batch_size", None)
+        data["factors"] = [[name, spec] for name, spec in data["factors"].items()]  # order matters
+        data["robot_digest"] = self.robot_digest
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+
+    def points(self) -> list[dict[str, Any]]:
+        """The factor values of every sample point, in table order."""
+        if self.sampling == "grid":
+            names = [factor.name for factor in self.factors]
+            return [
+                dict(zip(names, values, strict=True)) for values in itertools.product(*(f.grid() for f in self.factors))
+            ]
+        varied = [factor for factor in self.factors if factor.varies]
+        fixed = {factor.name: factor.levels[0] for factor in self.factors if not factor.varies}  # type: ignore[index]
+        count = int(self.samples)  # type: ignore[arg-type]
+        generator = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(DESIGN_STREAM,)))
+        if not varied:
+            unit = np.zeros((count, 0))
+        elif self.sampling == "lhs":
+            from scipy.stats import qmc
+
+            unit = qmc.LatinHypercube(d=len(varied), rng=generator).random(count)
+        else:
+            unit = generator.random((count, len(varied)))
+        points = []
+        for row in unit:
+            values = {factor.name: factor.sample(float(u)) for factor, u in zip(varied, row, strict=True)}
+            points.append({factor.name: {**fixed, **values}[factor.name] for factor in self.factors})
+        return points
+
+    def runs(self) -> list[RunSpec]:
+        """Every run, in table order: each sample point with each controller."""
+        runs = []
+        for point, values in enumerate(self.points()):
+            seed = int(np.random.SeedSequence(self.seed, spawn_key=(point,)).generate_state(1)[0])
+            for offset, controller in enumerate(self.controllers):
+                index = point * len(self.controllers) + offset
+                runs.append(RunSpec(index, point, controller, values, seed))
+        return runs
+
+    @property
+    def run_count(self) -> int:
+        """The number of runs."""
+        if self.sampling == "grid":
+            return math.prod(len(f.grid()) for f in self.factors) * len(self.controllers)
+        return int(self.samples) * len(self.controllers)  # type: ignore[arg-type]
+
+
+def load_study(path: str | Path, **overrides: Any) -> Study:
+    """A study from a TOML (``.toml``) or JSON (``.json``) file.
+
+    Args:
+        path: The file.
+        overrides: Keys that replace the file's (e.g. ``samples=10``).
+
+    Returns:
+        The validated study; a relative ``robot`` or ``gains_file`` path is taken relative to the file.
+
+    Raises:
+        StudyError: The file is missing, does not parse, or defines an invalid study.
+    """
+    file = Path(path)
+    if not file.is_file():
+        raise StudyError(str(file), "no such study file; pass a .toml or .json study definition")
+    text = file.read_text(encoding="utf-8")
+    try:
+        if file.suffix.lower() == ".json":
+            data = json.loads(text)
+        else:
+            data = tomllib.loads(text)
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as error:
+        raise StudyError(str(file), f"does not parse ({error}); fix the syntax") from None
+    if not isinstance(data, dict):
+        raise StudyError(str(file), "must hold one table (TOML) or object (JSON) of study keys")
+    for key in ("robot", "gains_file"):
+        value = data.get(key)
+        if isinstance(value, str) and (value.lower().endswith(".urdf") or key == "gains_file"):
+            candidate = file.parent / value
+            if not Path(value).is_absolute() and candidate.exists():
+                data[key] = str(candidate)
+    return parse_study({**data, **overrides})
+
+
+def parse_study(data: Mapping[str, Any] | Study) -> Study:
+    """A validated study from a mapping (the keys of :data:`KEYS`).
+
+    Raises:
+        StudyError: An unknown key or factor, an empty range or list, a value of the wrong type.
+    """
+    if isinstance(data, Study):
+        return data
+    if not isinstance(data, Mapping):
+        raise StudyError("study", f"expected a mapping of study keys, got {type(data).__name__}")
+    unknown = [key for key in data if key not in KEYS]
+    if unknown:
+        raise StudyError(unknown[0], f"unknown study key; use one of {', '.join(KEYS)}")
+    robot = data.get("robot")
+    if not isinstance(robot, str) or not robot:
+        raise StudyError("robot", "required: an example name or a URDF path")
+    kind = _choice(data, "scenario", STUDY_KINDS, "uncertain")
+    sampling = _choice(data, "sampling", SAMPLINGS, "grid")
+    factors_data = data.get("factors", {})
+    if not isinstance(factors_data, Mapping):
+        raise StudyError("factors", "must be a table of factor names")
+    factors = [_factor(name, spec) for name, spec in _flatten(factors_data)]
+    controllers = _controllers(data, factors)
+    factors = [factor for factor in factors if factor.name != "controller"]
+    samples = data.get("samples")
+    if sampling == "grid":
+        if samples is not None:
+            raise StudyError("samples", "only random and lhs sampling take a number of samples; remove it for a grid")
+    else:
+        samples = _integer("samples", samples, minimum=1, required=f"{sampling} sampling needs samples (>= 1)")
+    gains = _gains(data)
+    return Study(
+        robot=robot,
+        factors=tuple(factors),
+        scenario=kind,
+        derived=_boolean("derived", data.get("derived", False)),
+        duration=_positive("duration", data.get("duration")),
+        control_rate=_positive("control_rate", data.get("control_rate")),
+        controllers=controllers,
+        sampling=sampling,
+        samples=samples,
+        seed=_integer("seed", data.get("seed", 0), minimum=0),
+        gains=gains,
+        name=str(data.get("name", "")),
+        batch_size=_integer("batch_size", data.get("batch_size"), minimum=1),
+        robot_digest=_file_digest(robot),
+    )
+
+
+# ---------------------------------------------------------------------------------------- helpers
+def _flatten(data: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
+    """(name, spec) pairs; a nested table that is not a range is a family (``mass_scale.BODY``)."""
+    pairs = []
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping) and value and not set(value) <= set(RANGE_KEYS):
+            pairs += _flatten(value, f"{name}.")
+        else:
+            pairs.append((name, value))
+    return pairs
+
+
+def _factor(name: str, spec: Any) -> Factor:
+    key = f"factors.{name}"
+    family, _, member = name.partition(".")
+    if name == "controller":
+        levels = spec if isinstance(spec, list) else [spec]
+        return Factor(name, levels=tuple(levels))
+    if member and family in FAMILY_FACTORS:
+        if family == "gain_scale" and member not in SCALABLE_GAINS:
+            raise StudyError(key, f"unknown gain {member!r}; gain_scale takes one of {', '.join(SCALABLE_GAINS)}")
+        lower, integer = 0.0, False
+    elif name in SCALAR_FACTORS:
+        lower, integer = SCALAR_FACTORS[name]
+    else:
+        known = [*SCALAR_FACTORS, "mass_scale.BODY", "gain_scale.KEY", "controller"]
+        raise StudyError(key, f"unknown factor; use one of {', '.join(known)}")
+    strictly = name == "control_rate" or family in FAMILY_FACTORS
+    if isinstance(spec, Mapping):
+        extra = [k for k in spec if k not in RANGE_KEYS]
+        if extra:
+            raise StudyError(f"{key}.{extra[0]}", f"unknown range key; use {', '.join(RANGE_KEYS)}")
+        if "values" in spec:
+            spec = spec["values"]
+        else:
+            return _range(key, name, spec, lower, strictly, integer)
+    levels = spec if isinstance(spec, list) else [spec]
+    if not levels:
+        raise StudyError(key, "empty list of values; give at least one")
+    checked = tuple(_level(key, name, value, lower, strictly, integer) for value in levels)
+    return Factor(name, levels=checked, integer=integer)
+
+
+def _range(key: str, name: str, spec: Mapping[str, Any], lower: float | None, strictly: bool, integer: bool) -> Factor:
+    if "low" not in spec or "high" not in spec:
+        raise StudyError(key, "a range needs low and high (or give a list of values)")
+    low = _level(key + ".low", name, spec["low"], lower, strictly, integer)
+    high = _level(key + ".high", name, spec["high"], lower, strictly, integer)
+    if not low < high:
+        raise StudyError(key, f"empty range: low = {low} must be below high = {high}")
+    count = _integer(key + ".count", spec.get("count"), minimum=1)
+    log = _boolean(key + ".log", spec.get("log", False))
+    if log and low <= 0:
+        raise StudyError(key + ".low", "a log range needs low > 0")
+    return Factor(name, low=float(low), high=float(high), count=count, log=log, integer=integer)
+
+
+def _level(key: str, name: str, value: Any, lower: float | None, strictly: bool, integer: bool) -> Any:
+    if name == "vibration_seed" and value == "spawn":
+        return value
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        hint = ' or "spawn"' if name == "vibration_seed" else ""
+        raise StudyError(key, f"expected a finite number{hint}, got {value!r}")
+    if integer and value != int(value):
+        raise StudyError(key, f"expected a whole number, got {value!r}")
+    if lower is not None and (value <= lower if strictly else value < lower):
+        raise StudyError(key, f"must be {'>' if strictly else '>='} {lower:g}, got {value!r}")
+    return int(value) if integer else float(value)
+
+
+def _controllers(data: Mapping[str, Any], factors: Sequence[Factor]) -> tuple[str, ...]:
+    from ..control import CONTROLLERS
+
+    from_factor = [factor for factor in factors if factor.name == "controller"]
+    if from_factor and "controllers" in data:
+        raise StudyError("factors.controller", "give the controllers once: either controllers or factors.controller")
+    names = list(from_factor[0].levels) if from_factor else data.get("controllers", ["adaptive_sliding_mode"])  # type: ignore[arg-type]
+    if isinstance(names, str):
+        names = [names]
+    key = "factors.controller" if from_factor else "controllers"
+    if not isinstance(names, list) or not names:
+        raise StudyError(key, f"give a non-empty list of controllers from {', '.join(CONTROLLERS)}")
+    for name in names:
+        if name not in CONTROLLERS:
+            raise StudyError(key, f"unknown controller {name!r}; use one of {', '.join(CONTROLLERS)}")
+    if len(set(names)) != len(names):
+        raise StudyError(key, "a controller is listed twice")
+    return tuple(names)
+
+
+def _gains(data: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    from ..control import CONTROLLERS
+
+    gains: dict[str, dict[str, Any]] = {}
+    if data.get("gains_file") is not None:
+        from .tuning import load_gains
+
+        loaded = load_gains(data["gains_file"])
+        gains[loaded["controller"]] = dict(loaded["gains"])
+    given = data.get("gains", {})
+    if not isinstance(given, Mapping):
+        raise StudyError("gains", "must be a table of controller names, each a table of gains")
+    for name, values in given.items():
+        if name not in CONTROLLERS:
+            raise StudyError(f"gains.{name}", f"unknown controller; use one of {', '.join(CONTROLLERS)}")
+        if not isinstance(values, Mapping):
+            raise StudyError(f"gains.{name}", "must be a table of gains (e.g. K1 = [80, 60])")
+        gains[name] = {**gains.get(name, {}), **values}
+    return gains
+
+
+def _choice(data: Mapping[str, Any], key: str, choices: Sequence[str], default: str) -> str:
+    value = data.get(key, default)
+    if value not in choices:
+        raise StudyError(key, f"{value!r} is not one of {', '.join(choices)}")
+    return str(value)
+
+
+def _positive(key: str, value: Any) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value) and value > 0):
+        raise StudyError(key, f"expected a positive number, got {value!r}")
+    return float(value)
+
+
+def _integer(key: str, value: Any, *, minimum: int, required: str | None = None) -> Any:
+    if value is None:
+        if required:
+            raise StudyError(key, required)
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise StudyError(key, f"expected a whole number >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _boolean(key: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise StudyError(key, f"expected true or false, got {value!r}")
+    return value
+
+
+def _file_digest(robot: str) -> str | None:
+    path = Path(robot)
+    if path.suffix.lower() != ".urdf" or not path.is_file():
+        return None
+    return hashlib.sha256(path.read_bytes()).hexdigest()
