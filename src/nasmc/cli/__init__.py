@@ -12,11 +12,11 @@ import warnings
 from collections.abc import Sequence
 
 from ..errors import NasmcError, NasmcWarning
-from . import bench, model, paper, robustness, runs, views
+from . import bench, model, paper, robustness, runs, studies, views
 from .common import CONTROLLER_NAMES
 
 #: The command modules, in the order their commands are listed by ``nasmc --help``.
-COMMAND_MODULES = (robustness, bench, paper, model, runs, views)
+COMMAND_MODULES = (robustness, bench, paper, model, runs, views, studies)
 
 __all__ = ["CONTROLLER_NAMES", "build_parser", "main"]
 
