@@ -1,0 +1,405 @@
+"""Analyses built on studies: the paper's Monte Carlo, the lowest stable control rate, a robustness map.
+
+Each is a function that runs one or more studies (:func:`nasmc.studies.study.study`) on the same
+Dask runner and returns a JSON-ready report, and a figure function that reads that report.
+
+- :func:`paper_monte_carlo`: the paper's study (exact model, its τ_l and τ_v, its gains,
+  θ̂(0) = 0) over vibration seeds and a plant whose inertias are off by up to ±30 %; the spread
+  of Table 2's indices beside the paper's single run.
+- :func:`min_rate`: the lowest control rate at which a controller with fixed gains stays stable
+  on every sampled plant: bisection on the rate (geometric), each probe a small Monte Carlo.
+- :func:`robustness_map`: the worst tracking error over a grid of mass error × payload, per
+  controller.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Iterator, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import ParameterError
+from .cluster import Runner, connect
+from .study import study
+from .study_definition import parse_study
+from .study_worker import base_scenario
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+#: Table 2's indices, in the paper's order.
+TABLE_2_KEYS = ("err_max_deg", "err_rms_deg", "tau_rms_nm")
+#: Labels of Table 2's indices.
+TABLE_2_LABELS = {"err_max_deg": "max |Δq| [deg]", "err_rms_deg": "rms Δq [deg]", "tau_rms_nm": "rms τ [N·m]"}
+#: A probe of :func:`min_rate` is stable when no run diverged and the worst max |Δq| stays below this [deg].
+STABLE_ERROR_DEG = 30.0
+
+
+@contextlib.contextmanager
+def _runner(runner: Runner | None, workers: int | None, scheduler: str | None) -> Iterator[Runner]:
+    if runner is not None:
+        yield runner
+        return
+    with connect(workers, scheduler) as opened:
+        yield opened
+
+
+def _quantiles(values: Sequence[float]) -> dict[str, float]:
+    array = np.asarray(values, dtype=float)
+    array = array[np.isfinite(array)]
+    if not array.size:
+        return {}
+    points = {"min": 0.0, "p05": 0.05, "p25": 0.25, "median": 0.5, "p75": 0.75, "p95": 0.95, "max": 1.0}
+    return {name: float(np.quantile(array, q)) for name, q in points.items()}
+
+
+# ------------------------------------------------------------------------------ paper Monte Carlo
+def paper_monte_carlo(
+    samples: int = 64,
+    *,
+    mass_spread: float = 0.3,
+    duration: float | None = None,
+    seed: int = 0,
+    out: str | None = None,
+    force: bool = False,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    runner: Runner | None = None,
+    progress: str | None = "auto",
+) -> dict[str, Any]:
+    """The paper's study as a Monte Carlo over vibration seeds and a ±``mass_spread`` mass error.
+
+    Args:
+        samples: Runs (Latin hypercube over the mass scale; one spawned vibration seed each).
+        mass_spread: The plant's inertias are scaled by a factor in [1 − spread, 1 + spread].
+        duration: Simulated time [s]; default the paper's 20 s.
+        seed: Study seed.
+        out: Study folder, or None.
+        force: Start afresh in ``out``.
+        workers: Worker processes (see :func:`nasmc.studies.study.study`).
+        scheduler: Address of an existing Dask scheduler.
+        runner: An open runner to use instead.
+        progress: Progress mode.
+
+    Returns:
+        ``{"command", "robot", "runs", "diverged", "indices": {key: {joint: quantiles}},
+        "paper": Table 2, "single_run": our run at the nominal plant with seed 0, "rows": ...}``.
+    """
+    from . import paper
+
+    if not 0 <= mass_spread < 1:
+        raise ParameterError("mass_spread", mass_spread, "use a fraction in [0, 1), e.g. 0.3 for ±30 %")
+    definition = {
+        "name": "paper Monte Carlo",
+        "robot": "two_link",
+        "scenario": "paper",
+        "duration": duration,
+        "controllers": ["adaptive_sliding_mode"],
+        "sampling": "lhs",
+        "samples": samples,
+        "seed": seed,
+        "factors": {"mass_scale": {"low": 1 - mass_spread, "high": 1 + mass_spread}, "vibration_seed": "spawn"},
+    }
+    with _runner(runner, workers, scheduler) as opened:
+        result = study(definition, out, force=force, runner=opened, progress=progress)
+    table = result.table
+    joints = paper.robot().joint_names
+    single = paper.run(duration=duration or paper.DURATION).metrics().to_dict()
+    indices = {key: {joint: _quantiles(table[f"{key}.{joint}"]) for joint in joints} for key in TABLE_2_KEYS}
+    return {
+        "command": "monte-carlo",
+        "robot": "two_link",
+        "scenario": "the paper's study (exact model, τ_l + τ_v, the paper's gains, θ̂(0) = 0)",
+        "runs": len(table),
+        "diverged": int((table["status"] != "ok").sum()),
+        "mass_spread": mass_spread,
+        "duration_s": duration or paper.DURATION,
+        "joints": joints,
+        "indices": indices,
+        "paper": {key: list(paper.TABLE_2[key]) for key in TABLE_2_KEYS},
+        "single_run": {key: single[key] for key in TABLE_2_KEYS},
+        "values": {key: {joint: table[f"{key}.{joint}"].tolist() for joint in joints} for key in TABLE_2_KEYS},
+        "seconds": result.seconds,
+        "workers": result.workers,
+        "folder": None if result.folder is None else str(result.folder),
+    }
+
+
+def plot_paper_monte_carlo(report: dict[str, Any]) -> Figure:
+    """Box plots of Table 2's indices over the Monte Carlo, with the paper's and our single run."""
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(10.0, 3.8), layout="constrained")
+    axes = figure.subplots(1, len(TABLE_2_KEYS))
+    joints = report["joints"]
+    for axis, key in zip(axes, TABLE_2_KEYS, strict=True):
+        data = [np.asarray(report["values"][key][joint], dtype=float) for joint in joints]
+        axis.boxplot([d[np.isfinite(d)] for d in data], tick_labels=joints, widths=0.5)
+        positions = np.arange(1, len(joints) + 1)
+        axis.plot(positions, report["paper"][key], "rx", ms=9, mew=2, label="paper (one run)")
+        axis.plot(positions, report["single_run"][key], "b.", ms=10, label="nasmc, nominal plant, seed 0")
+        axis.set_title(TABLE_2_LABELS[key])
+        axis.grid(alpha=0.3)
+    axes[0].legend(fontsize="small")
+    figure.suptitle(
+        f"The paper's study over {report['runs']} plants (mass ±{100 * report['mass_spread']:.0f} %, "
+        "vibration seeds): Table 2's indices"
+    )
+    return figure
+
+
+# ------------------------------------------------------------------------------ lowest stable rate
+def min_rate(
+    robot: str,
+    controller: str = "adaptive_sliding_mode",
+    *,
+    plants: int = 8,
+    duration: float = 2.0,
+    low: float | None = None,
+    high: float | None = None,
+    tolerance: float = 0.05,
+    mass_spread: float = 0.3,
+    gains: dict[str, Any] | None = None,
+    seed: int = 0,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    runner: Runner | None = None,
+) -> dict[str, Any]:
+    """The lowest control rate at which ``controller`` stays stable on every sampled plant.
+
+    The gains are fixed: the robot's scenario gains at the scenario's own rate (its preset, or
+    the derived gains designed for 1 kHz), or ``gains``. Each probe runs ``plants`` plants (Latin
+    hypercube over the mass scale ±``mass_spread``, spawned vibration seeds, the scenario's
+    payload) at one rate; it is stable when no run diverges and the worst max |Δq| stays below
+    :data:`STABLE_ERROR_DEG`. The rate is bisected geometrically between an unstable and a
+    stable rate until they differ by less than ``tolerance`` (relative).
+
+    Returns:
+        ``{"command", "robot", "controller", "min_rate_hz", "unstable_below_hz", "design_rate_hz",
+        "gains", "probes": [{"rate_hz", "stable", "diverged", "worst_err_deg"}], ...}``.
+    """
+    base = parse_study({"robot": robot, "duration": duration, "controllers": [controller]})
+    scenario = base_scenario(base)
+    design = scenario.control_rate
+    used = {**scenario.gains[controller], **(gains or {})}
+    high = float(high or design)
+    low = float(low or high / 64.0)
+    probes: list[dict[str, Any]] = []
+
+    def probe(rate: float, opened: Runner) -> bool:
+        definition = {
+            "robot": robot,
+            "duration": duration,
+            "controllers": [controller],
+            "sampling": "lhs",
+            "samples": plants,
+            "seed": seed,
+            "gains": {controller: dict(used)},
+            "factors": {
+                "control_rate": rate,
+                "mass_scale": {"low": 1 - mass_spread, "high": 1 + mass_spread},
+                "vibration_seed": "spawn",
+            },
+        }
+        table = study(definition, runner=opened, progress=None).table
+        diverged = int((table["status"] != "ok").sum())
+        worst = float(table["err_max_deg"].max()) if diverged == 0 else None
+        stable = worst is not None and worst <= STABLE_ERROR_DEG
+        probes.append({"rate_hz": rate, "stable": stable, "diverged": diverged, "worst_err_deg": worst})
+        return stable
+
+    with _runner(runner, workers, scheduler) as opened:
+        for _ in range(4):
+            if probe(high, opened):
+                break
+            high *= 4.0
+        else:
+            return _rate_report(robot, controller, design, used, probes, None, high)
+        while probe(low, opened):
+            if low < 1.0 / duration * 20:
+                return _rate_report(robot, controller, design, used, probes, low, None)
+            low /= 4.0
+        while high / low > 1.0 + tolerance:
+            middle = math.sqrt(high * low)
+            if probe(middle, opened):
+                high = middle
+            else:
+                low = middle
+    return _rate_report(robot, controller, design, used, probes, high, low)
+
+
+def _rate_report(
+    robot: str,
+    controller: str,
+    design: float,
+    gains: dict[str, Any],
+    probes: list[dict[str, Any]],
+    stable: float | None,
+    unstable: float | None,
+) -> dict[str, Any]:
+    shown = {key: value for key, value in gains.items() if key not in ("theta0",)}
+    return {
+        "command": "min-rate",
+        "robot": robot,
+        "controller": controller,
+        "min_rate_hz": stable,
+        "unstable_below_hz": unstable,
+        "design_rate_hz": design,
+        "gains": shown,
+        "gains_note": f"the scenario's gains for {design:g} Hz, kept fixed at every probed rate",
+        "stable_error_deg": STABLE_ERROR_DEG,
+        "probes": probes,
+    }
+
+
+def plot_min_rate(report: dict[str, Any]) -> Figure:
+    """The probes of :func:`min_rate`: worst error against the rate, stable ones filled."""
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(7.0, 4.0), layout="constrained")
+    axis = figure.subplots()
+    for entry in report["probes"]:
+        worst = entry["worst_err_deg"]
+        value = worst if worst is not None and math.isfinite(worst) else report["stable_error_deg"] * 3
+        style = "go" if entry["stable"] else "rx"
+        axis.plot(entry["rate_hz"], value, style, ms=8)
+    if report["min_rate_hz"]:
+        axis.axvline(report["min_rate_hz"], color="g", lw=1, label=f"lowest stable {report['min_rate_hz']:.4g} Hz")
+    axis.axhline(report["stable_error_deg"], color="0.5", ls="--", lw=1, label="error bound (× : diverged/over)")
+    axis.set_xscale("log")
+    axis.set_yscale("log")
+    axis.set_xlabel("control rate [Hz]")
+    axis.set_ylabel("worst max |Δq| over the plants [deg]")
+    axis.set_title(
+        f"{report['controller']} on {report['robot']}: gains fixed at {report['design_rate_hz']:g} Hz design"
+    )
+    axis.grid(alpha=0.3, which="both")
+    axis.legend(fontsize="small")
+    return figure
+
+
+# ------------------------------------------------------------------------------ robustness map
+def robustness_map(
+    robot: str,
+    controllers: Sequence[str] | None = None,
+    *,
+    mass: tuple[float, float, int] = (0.5, 1.5, 5),
+    payload: tuple[float, float, int] | None = None,
+    seeds: int = 2,
+    duration: float | None = None,
+    control_rate: float | None = None,
+    out: str | None = None,
+    force: bool = False,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    runner: Runner | None = None,
+    progress: str | None = "auto",
+) -> dict[str, Any]:
+    """The worst max |Δq| over a grid of plant mass scale × payload mass, per controller.
+
+    Args:
+        robot: Example name or URDF path.
+        controllers: Default every controller of the scenario.
+        mass: (low, high, count) of the plant's mass scale.
+        payload: (low, high, count) of the payload [kg]; default 0 to twice the scenario's.
+        seeds: Vibration seeds per cell; the worst is kept.
+        duration: Simulated time of each run [s] (the scenario's by default).
+        control_rate: Control rate [Hz] (the scenario's by default; derived gains follow it).
+        out: Study folder, or None.
+        force: Start afresh in ``out``.
+        workers: Worker processes (see :func:`nasmc.studies.study.study`).
+        scheduler: Address of an existing Dask scheduler.
+        runner: An open runner to use instead.
+        progress: Progress mode.
+
+    Returns:
+        ``{"command", "robot", "mass", "payload", "controllers", "worst_err_deg": {controller:
+        [[value per payload] per mass]}, "diverged": {...}, ...}``; a diverged cell is null.
+    """
+    probe = parse_study({"robot": robot, "duration": duration, "control_rate": control_rate})
+    scenario = base_scenario(probe)
+    names = list(controllers or scenario.controller_names)
+    if payload is None:
+        heaviest = 2.0 * (
+            scenario.payload.mass if scenario.payload else 0.1 * float(scenario.model.parameters[0::10].sum())
+        )
+        payload = (0.0, heaviest, 5)
+    definition = {
+        "name": f"robustness map {robot}",
+        "robot": robot,
+        "duration": duration,
+        "control_rate": control_rate,
+        "controllers": names,
+        "factors": {
+            "mass_scale": {"low": mass[0], "high": mass[1], "count": int(mass[2])},
+            "payload_mass": {"low": payload[0], "high": payload[1], "count": int(payload[2])},
+            "vibration_seed": list(range(seeds)),
+        },
+    }
+    with _runner(runner, workers, scheduler) as opened:
+        result = study(definition, out, force=force, runner=opened, progress=progress)
+    table = result.table
+    masses = sorted(table["mass_scale"].unique())
+    payloads = sorted(table["payload_mass"].unique())
+    worst: dict[str, list[list[float | None]]] = {}
+    diverged: dict[str, list[list[int]]] = {}
+    for name in names:
+        rows = table[table["controller"] == name]
+        grid, failed = [], []
+        for m in masses:
+            cells, counts = [], []
+            for p in payloads:
+                cell = rows[(rows["mass_scale"] == m) & (rows["payload_mass"] == p)]
+                bad = int((cell["status"] != "ok").sum())
+                cells.append(None if bad else float(cell["err_max_deg"].max()))
+                counts.append(bad)
+            grid.append(cells)
+            failed.append(counts)
+        worst[name], diverged[name] = grid, failed
+    return {
+        "command": "robustness-map",
+        "robot": robot,
+        "scenario": scenario.name,
+        "duration_s": scenario.duration,
+        "control_rate_hz": scenario.control_rate,
+        "controllers": names,
+        "mass_scale": [float(m) for m in masses],
+        "payload_kg": [float(p) for p in payloads],
+        "seeds": seeds,
+        "worst_err_deg": worst,
+        "diverged": diverged,
+        "runs": len(table),
+        "seconds": result.seconds,
+        "workers": result.workers,
+    }
+
+
+def plot_robustness_map(report: dict[str, Any]) -> Figure:
+    """One heat map per controller: log10 of the worst max |Δq| [deg]; × marks a diverged cell."""
+    from matplotlib.figure import Figure
+
+    names = report["controllers"]
+    figure = Figure(figsize=(3.2 * len(names) + 1.0, 3.6), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(1, len(names), sharey=True))
+    values = [v for name in names for row in report["worst_err_deg"][name] for v in row if v is not None]
+    low, high = (np.log10(min(values)), np.log10(max(values))) if values else (0.0, 1.0)
+    image = None
+    for axis, name in zip(axes, names, strict=True):
+        grid = np.array([[np.nan if v is None else v for v in row] for row in report["worst_err_deg"][name]])
+        image = axis.imshow(np.log10(grid), origin="lower", aspect="auto", vmin=low, vmax=high, cmap="viridis")
+        for i, row in enumerate(grid):
+            for j, value in enumerate(row):
+                text = "×" if not np.isfinite(value) else f"{value:.2g}"
+                axis.text(j, i, text, ha="center", va="center", fontsize=7, color="w" if np.isfinite(value) else "r")
+        axis.set_xticks(range(len(report["payload_kg"])), [f"{p:.2g}" for p in report["payload_kg"]])
+        axis.set_yticks(range(len(report["mass_scale"])), [f"{m:.2g}" for m in report["mass_scale"]])
+        axis.set_xlabel("payload [kg]")
+        axis.set_title(name, fontsize="medium")
+    axes[0].set_ylabel("plant mass scale (1 + δ)")
+    if image is not None:
+        figure.colorbar(image, ax=list(axes), label="log10 worst max |Δq| [deg]")
+    figure.suptitle(f"Robustness map, {report['robot']}: worst error over {report['seeds']} vibration seeds")
+    return figure
