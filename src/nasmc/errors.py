@@ -40,6 +40,27 @@ class ModelError(NasmcError):
     """A robot model that nasmc cannot control (floating base, no degree of freedom, ...)."""
 
 
+class MimicJointError(ModelError):
+    """A ``<mimic>`` joint that would be a free degree of freedom, which nasmc cannot constrain.
+
+    Attributes:
+        joint: The mimic joint.
+        master: The joint it follows.
+    """
+
+    def __init__(self, joint: str, master: str, fix: str) -> None:
+        self.joint = joint
+        self.master = master
+        super().__init__(
+            f"joint {joint!r} mimics {master!r} (a <mimic> in the URDF); nasmc cannot keep it as a constraint "
+            f"between two degrees of freedom and will not make it a silent extra one: {fix}"
+        )
+
+
+class DesignWarning(NasmcWarning):
+    """Derived gains that do not meet their design at the requested control rate (see docs/arms.md)."""
+
+
 class UnknownNameError(NasmcError, KeyError):
     """A name (example robot, joint, controller) that does not exist.
 
@@ -111,11 +132,17 @@ class SimulationError(NasmcError):
     Attributes:
         time: Simulated time at which it was detected [s].
         joint: Name of the joint where it was detected.
+        cause: The diagnosed cause, one of ``nasmc.simulation.diagnosis.CAUSES`` (or ``""``).
+        remedy: What to change so that the run holds, as data (e.g. ``{"control_rate": 4000.0}``).
     """
 
-    def __init__(self, message: str, *, time: float, joint: str) -> None:
+    def __init__(
+        self, message: str, *, time: float, joint: str, cause: str = "", remedy: dict[str, object] | None = None
+    ) -> None:
         self.time = time
         self.joint = joint
+        self.cause = cause
+        self.remedy = dict(remedy or {})
         super().__init__(message)
 
 
@@ -137,6 +164,37 @@ class OutputExistsError(NasmcError):
             f"{shown} already exist(s) and would be overwritten; choose another output path "
             "(--out / -o), or pass --force (force=True in Python) to overwrite"
         )
+
+
+class OutputError(NasmcError):
+    """An output file or folder that cannot be written (a read-only or full disk, a path that is a
+    device, a folder where a file must go, ...). Nothing half-written is left behind.
+
+    Attributes:
+        path: The file or folder concerned.
+    """
+
+    def __init__(self, path: object, problem: str, fix: str = "") -> None:
+        self.path = str(path)
+        message = f"cannot write {self.path}: {problem}"
+        if fix:
+            message += f"; {fix}"
+        super().__init__(message)
+
+
+class Interrupted(BaseException):
+    """The process received SIGTERM or SIGHUP; raised by the ``nasmc`` command's signal handlers.
+
+    Like :class:`KeyboardInterrupt` (SIGINT) it is not an :class:`Exception`, so only cleanup code
+    (``finally``, context managers) sees it: temporary outputs are removed, nothing half-written stays.
+
+    Attributes:
+        signal_number: The signal received (15 for SIGTERM, 1 for SIGHUP).
+    """
+
+    def __init__(self, signal_number: int) -> None:
+        self.signal_number = int(signal_number)
+        super().__init__(f"interrupted by signal {self.signal_number}")
 
 
 class RobotNotFoundError(NasmcError):
