@@ -167,8 +167,9 @@ class OutputExistsError(NasmcError):
 
 
 class OutputError(NasmcError):
-    """An output file or folder that cannot be written (a read-only or full disk, a path that is a
-    device, a folder where a file must go, ...). Nothing half-written is left behind.
+    """An output file or folder that cannot be written; nothing half-written is left behind.
+
+    A read-only or full disk, a path that is a device, a folder where a file must go, ...
 
     Attributes:
         path: The file or folder concerned.

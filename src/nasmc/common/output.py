@@ -1,14 +1,77 @@
-"""Writing files safely: never over an earlier run without asking, never half-written."""
+"""Writing outputs safely: never over an earlier run without asking, never half-written, never mixed.
+
+Three mechanisms, used by every command and every public function that writes:
+
+- **One file** (:func:`atomic_write`): written to a hidden temporary file beside the target, flushed
+  to disk, then moved into place with one ``os.replace`` (or, where the target must not exist yet,
+  linked into place with ``os.link``, which fails if another process created it meanwhile).
+- **One folder** (:func:`output_folder`): every file of a run is written into a hidden temporary
+  folder beside the target, and the folder is renamed into place last. Replacing an earlier run
+  (``force``) renames the old folder aside, the new one in, and removes the old one. An output
+  folder is therefore complete or absent, and never holds files of two runs.
+- **A claim** (:func:`claim`): an exclusive lock (``flock``) on a hidden lock file beside the target,
+  held from the checks before the run until the output is in place, so of two runs started together
+  on one output exactly one goes on and the other stops at once with :class:`OutputBusyError`.
+  The kernel releases the lock when a process dies, so a killed run never blocks the next one.
+
+Every operating-system error on an output becomes an :class:`~nasmc.errors.OutputError` that names
+the path and the reason; the signals SIGINT, SIGTERM and SIGHUP are blocked while a folder is moved
+into place or a temporary folder is removed, so an interrupt never leaves a half-moved output.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
 import os
+import shutil
+import signal
+import stat
 import tempfile
-from collections.abc import Callable, Iterable
+import threading
+from collections.abc import Callable, Collection, Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
-from ..errors import OutputExistsError
+from ..errors import OutputError, OutputExistsError
+
+#: A run refuses to start on a filesystem with less free space than this [bytes].
+MIN_FREE_BYTES = 1_000_000
+
+#: Prefixes of the hidden names beside an output (lock file, folder being built, old folder).
+LOCK_PREFIX, PARTIAL_PREFIX, OLD_PREFIX = ".nasmc-lock.", ".nasmc-partial.", ".nasmc-old."
+
+_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+
+__all__ = [
+    "MIN_FREE_BYTES",
+    "OutputBusyError",
+    "OutputFolder",
+    "atomic_write",
+    "check_file_target",
+    "check_folder_target",
+    "check_writable",
+    "claim",
+    "output_folder",
+]
+
+
+class OutputBusyError(OutputError):
+    """Another nasmc process is writing the same output right now."""
+
+
+# ---------------------------------------------------------------------------- checks before a run
+def output_path(value: object, argument: str = "out") -> Path:
+    """A path from a user's value (a str or os.PathLike), refusing empty, None and other types."""
+    if isinstance(value, bytes) or not isinstance(value, str | os.PathLike):
+        raise OutputError(repr(value), f"{argument} must be a path (a str or pathlib.Path), not {type(value).__name__}")
+    text = os.fspath(value)
+    if not isinstance(text, str) or not text.strip():
+        raise OutputError(repr(text), f"{argument} is empty", fix="name a file or folder to write")
+    if "\0" in text:
+        raise OutputError(repr(text), f"{argument} contains a NUL character")
+    return Path(text)
 
 
 def check_writable(paths: Iterable[Path], force: bool) -> None:
@@ -22,21 +85,358 @@ def check_writable(paths: Iterable[Path], force: bool) -> None:
         raise OutputExistsError(existing)
 
 
-def atomic_write(path: Path, write: Callable[[IO[bytes]], Any]) -> None:
-    """Write through a temporary file in the same folder, then rename it into place.
+def _kind(mode: int) -> str:
+    """What a file-system object is, for messages."""
+    for test, name in (
+        (stat.S_ISDIR, "a folder"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISFIFO, "a named pipe (FIFO)"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISREG, "a file"),
+    ):
+        if test(mode):
+            return name
+    return "not a regular file"
 
-    An interrupted write leaves no partial file under ``path``.
-    """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+
+def _check_parent(target: Path) -> Path:
+    """The existing folder an output goes into (created if missing), refused if unusable."""
+    parent = target.parent
     try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputError(target, f"{_first_non_folder(parent)} is not a folder", fix="choose another path") from None
+    except OSError as error:
+        raise _os_error(target, error) from None
+    if not parent.is_dir():
+        raise OutputError(target, f"{_first_non_folder(parent)} is not a folder", fix="choose another path")
+    try:
+        free = os.statvfs(parent)
+    except OSError:
+        return parent
+    if free.f_flag & os.ST_RDONLY:
+        raise OutputError(target, "the filesystem is read-only", fix="choose a folder on a writable disk")
+    if free.f_blocks == 0:
+        raise OutputError(target, "it is on a virtual filesystem (such as /proc or /sys) that holds no files")
+    available = free.f_bavail * free.f_frsize
+    if available < MIN_FREE_BYTES:
+        raise OutputError(
+            target,
+            f"the disk is full ({available // 1000} kB free, a run needs at least {MIN_FREE_BYTES // 1_000_000} MB)",
+            fix="free some space or choose a folder on another disk",
+        )
+    return parent
+
+
+def _first_non_folder(path: Path) -> Path:
+    """The first ancestor (or the path itself) that exists and is not a folder."""
+    for candidate in [*reversed(path.parents), path]:
+        if candidate.exists() and not candidate.is_dir():
+            return candidate
+    return path
+
+
+def check_file_target(path: object, force: bool, argument: str = "path") -> Path:
+    """Refuse an output file that cannot be written or would overwrite one without ``force``.
+
+    Raises:
+        OutputError: Empty path, a folder or device at the path, an unusable parent folder, a
+            read-only or full disk.
+        OutputExistsError: The file exists and ``force`` is false.
+    """
+    target = output_path(path, argument)
+    try:
+        mode = os.stat(target).st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as error:
+        raise _os_error(target, error) from None
+    if mode is not None and not stat.S_ISREG(mode):
+        raise OutputError(target, f"it is {_kind(mode)}, not a file", fix="give the path of a file to write")
+    if mode is not None and not force:
+        raise OutputExistsError([str(target)])
+    _check_parent(target)
+    return target
+
+
+def check_folder_target(out: object, force: bool, names: Collection[str] = (), argument: str = "out") -> Path:
+    """Refuse an output folder that cannot be written or holds files that must not be replaced.
+
+    A new folder, or an existing empty one, is fine. With ``force`` an earlier run's folder is
+    replaced as a whole, but only if it holds nothing but the files a run writes (``names``), so
+    that ``force`` never deletes a user's other files.
+
+    Raises:
+        OutputError: Empty path, a file or device at the path, a folder with other files, an
+            unusable parent, a read-only or full disk.
+        OutputExistsError: The folder holds an earlier run and ``force`` is false.
+    """
+    target = output_path(out, argument)
+    try:
+        mode = os.stat(target).st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as error:
+        raise _os_error(target, error) from None
+    if mode is not None and not stat.S_ISDIR(mode):
+        raise OutputError(target, f"it is {_kind(mode)}, not a folder", fix="choose a new folder name")
+    if mode is not None:
+        _check_existing_folder(target, force, names)
+    _check_parent(target)
+    return target
+
+
+def _check_existing_folder(target: Path, force: bool, names: Collection[str]) -> None:
+    try:
+        entries = sorted(os.listdir(target))
+    except OSError as error:
+        raise _os_error(target, error) from None
+    if not entries:
+        return
+    ours = [name for name in entries if name in names]
+    others = [name for name in entries if name not in names]
+    if others:
+        shown = ", ".join(others[:3]) + (" ..." if len(others) > 3 else "")
+        raise OutputError(
+            target,
+            f"the folder holds files nasmc did not write ({shown})",
+            fix="choose a new folder name (nasmc replaces only a folder of its own outputs)",
+        )
+    if not force:
+        raise OutputExistsError([str(target / name) for name in ours])
+
+
+# ---------------------------------------------------------------------------- claim
+@contextlib.contextmanager
+def claim(target: Path) -> Iterator[None]:
+    """Hold the exclusive claim on an output path while the block runs.
+
+    Raises:
+        OutputBusyError: Another process holds the claim.
+        OutputError: The lock file cannot be created.
+    """
+    lock = target.parent / f"{LOCK_PREFIX}{target.name}"
+    while True:
+        try:
+            descriptor = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        except OSError as error:
+            raise _os_error(target, error) from None
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(descriptor)
+            raise OutputBusyError(
+                target,
+                "another nasmc process is writing it right now",
+                fix="wait for it to finish, or choose another output path",
+            ) from None
+        try:  # the holder before us may have removed the file we opened: lock the current one
+            same = os.fstat(descriptor).st_ino == os.stat(lock).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(descriptor)
+    try:
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(lock)
+        os.close(descriptor)
+
+
+# ---------------------------------------------------------------------------- one file
+def atomic_write(path: Path, write: Callable[[IO[bytes]], Any], *, exclusive: bool = False) -> None:
+    """Write through a temporary file in the same folder, then move it into place.
+
+    An interrupted or failed write leaves no partial file under ``path`` and no temporary file.
+
+    Args:
+        path: The file to write.
+        write: Writes the content into the open binary file it is given.
+        exclusive: Fail if ``path`` exists when the file is moved into place (the move is then
+            a hard link, which the kernel refuses over an existing name); default replace it.
+
+    Raises:
+        OutputError: The file cannot be written (no space, read-only, not a folder, ...).
+        OutputExistsError: ``exclusive`` and the file appeared meanwhile.
+    """
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise _os_error(path, error) from None
+    temporary = ""
+    try:
+        with _signals_blocked():  # the temporary name is known before a signal can interrupt
+            descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
         with os.fdopen(descriptor, "wb") as handle:
             write(handle)
+            handle.flush()
+            os.fsync(handle.fileno())
         os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes it private; give it a normal file's mode
+        _move_file(temporary, path, exclusive)
+    except OSError as error:
+        raise _os_error(path, error) from None
+    finally:
+        if temporary:
+            with _signals_blocked(), contextlib.suppress(OSError):
+                os.unlink(temporary)
+
+
+def _move_file(temporary: str, path: Path, exclusive: bool) -> None:
+    if not exclusive:
         os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+        return
+    try:
+        os.link(temporary, path)
+    except FileExistsError:
+        raise OutputExistsError([str(path)]) from None
+    except OSError as error:
+        if error.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EXDEV, errno.EMLINK):
+            raise
+        # A filesystem without hard links: create the name exclusively, then replace it.
+        try:
+            os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644))
+        except FileExistsError:
+            raise OutputExistsError([str(path)]) from None
+        os.replace(temporary, path)
+
+
+# ---------------------------------------------------------------------------- one folder
+class OutputFolder:
+    """A folder being built beside its target (see :func:`output_folder`).
+
+    Attributes:
+        target: The folder the files end up in.
+        path: The hidden temporary folder they are written to until then.
+    """
+
+    def __init__(self, target: Path, path: Path) -> None:
+        self.target = target
+        self.path = path
+
+    def file(self, name: str) -> Path:
+        """Where to write the file ``name`` now (inside the temporary folder)."""
+        return self.path / name
+
+    def final(self, name: str) -> Path:
+        """Where the file ``name`` will be once the folder is in place."""
+        return self.target / name
+
+
+@contextlib.contextmanager
+def output_folder(out: object, force: bool = False, names: Collection[str] = ()) -> Iterator[OutputFolder]:
+    """Build an output folder beside ``out`` and move it into place when the block succeeds.
+
+    The checks of :func:`check_folder_target` and the claim of :func:`claim` come first, so a run
+    that cannot write, or whose output another run is writing, stops before any work. If the block
+    raises (an error, Ctrl-C, SIGTERM), the temporary folder is removed and ``out`` is untouched.
+
+    Args:
+        out: The folder to create (or, with ``force``, replace).
+        force: Replace an earlier run's folder.
+        names: The files a run writes (an existing folder with other files is never replaced).
+
+    Yields:
+        The folder being built: write every file to ``folder.file(name)``.
+
+    Raises:
+        OutputError, OutputExistsError, OutputBusyError: Before the block runs, or when moving
+            the folder into place fails.
+    """
+    target = check_folder_target(out, force, names)
+    with claim(target):
+        check_folder_target(target, force, names)  # again, now that no other nasmc process writes it
+        _remove_stale(target)
+        path: Path | None = None
+        try:
+            with _signals_blocked():  # the temporary name is known before a signal can interrupt
+                path = Path(tempfile.mkdtemp(prefix=f"{PARTIAL_PREFIX}{target.name}.", dir=target.parent))
+            os.chmod(path, 0o777 & ~_umask())
+        except OSError as error:
+            _remove(path)
+            raise _os_error(target, error) from None
+        try:
+            yield OutputFolder(target, path)
+            try:
+                _commit(path, target, force)
+            except OSError as error:
+                raise _os_error(target, error) from None
+        finally:
+            _remove(path)
+
+
+def _remove(path: Path | None) -> None:
+    """Remove a temporary folder (if it still exists), with the signals held back."""
+    if path is not None:
+        with _signals_blocked():
+            shutil.rmtree(path, ignore_errors=True)
+
+
+def _commit(path: Path, target: Path, force: bool) -> None:
+    """Move the built folder onto ``target``: a rename, or rename old aside, new in, remove old."""
+    with _signals_blocked():
+        try:
+            os.rename(path, target)  # onto a missing or empty folder: atomic
+            return
+        except OSError as error:
+            if error.errno not in (errno.EEXIST, errno.ENOTEMPTY) or not force:
+                if error.errno in (errno.EEXIST, errno.ENOTEMPTY):
+                    raise OutputExistsError([str(target)]) from None
+                raise
+        aside = Path(tempfile.mkdtemp(prefix=f"{OLD_PREFIX}{target.name}.", dir=target.parent))
+        os.rename(target, aside / target.name)
+        try:
+            os.rename(path, target)
+        except OSError:
+            os.rename(aside / target.name, target)  # put the earlier run back
+            shutil.rmtree(aside, ignore_errors=True)
+            raise
+        shutil.rmtree(aside, ignore_errors=True)
+
+
+def _remove_stale(target: Path) -> None:
+    """Remove what a killed run (SIGKILL, power loss) left beside ``target``; we hold its claim."""
+    for prefix in (PARTIAL_PREFIX, OLD_PREFIX):
+        for stale in target.parent.glob(f"{prefix}{target.name}.*"):
+            if stale.is_dir() and not stale.is_symlink():
+                with _signals_blocked():
+                    shutil.rmtree(stale, ignore_errors=True)
+
+
+# ---------------------------------------------------------------------------- helpers
+@contextlib.contextmanager
+def _signals_blocked() -> Iterator[None]:
+    """SIGINT, SIGTERM and SIGHUP held back while the block runs (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def _os_error(path: Path, error: OSError) -> OutputError:
+    """An operating-system error on an output as an :class:`OutputError` that says what to do."""
+    if isinstance(error, OutputError):
+        return error
+    code = error.errno
+    reason = error.strerror or str(error)
+    fixes = {
+        errno.ENOSPC: "free some space or choose a folder on another disk; nothing was left half-written",
+        errno.EDQUOT: "free some space or choose a folder on another disk; nothing was left half-written",
+        errno.EROFS: "choose a folder on a writable disk",
+        errno.EACCES: "choose a folder you may write to",
+        errno.EPERM: "choose a folder you may write to",
+        errno.ENOTDIR: "a part of the path is a file, not a folder; choose another path",
+        errno.EISDIR: "a folder is in the way; choose another path",
+        errno.ENAMETOOLONG: "choose a shorter name",
+    }
+    return OutputError(path, reason.lower() if reason else "operating-system error", fixes.get(code, ""))
 
 
 def _umask() -> int:
