@@ -11,9 +11,10 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from ..errors import NasmcError, NasmcWarning
+from ..errors import NasmcWarning
 from . import bench, model, paper, robustness, runs, studies, views
 from .common import CONTROLLER_NAMES
+from .process import OneLineParser, run_command
 
 #: The command modules, in the order their commands are listed by ``nasmc --help``.
 COMMAND_MODULES = (robustness, bench, paper, model, runs, views, studies)
@@ -25,7 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``nasmc`` with every command."""
     from .. import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="nasmc",
         description="Adaptive sliding-mode trajectory control of robot manipulators on Pinocchio.",
     )
@@ -42,29 +43,37 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line.
+    """Run the command line (errors, signals and standard output as :mod:`nasmc.cli.process` says).
 
     Returns:
-        The exit status: 0 success, 1 a check that failed, 2 bad input.
+        The exit status: 0 success, 1 a check that failed, 2 bad input or an output that cannot
+        be written, 128 + N after signal N (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP), 141 when
+        standard output was closed by its reader.
     """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    holder: dict[str, argparse.Namespace] = {}
+
+    def parse() -> int:
+        holder["args"] = parser.parse_args(argv)
+        return 0
+
+    status = run_command("nasmc", parse)
+    if "args" not in holder:
+        return status
+    args = holder["args"]
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("default")
-            if args.strict:
-                warnings.simplefilter("error", NasmcWarning)
-            warnings.showwarning = _show_warning
-            return args.run(args)
-    except (NasmcError, NasmcWarning) as error:
-        print(f"nasmc {args.command}: error: {error}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"nasmc {args.command}: interrupted", file=sys.stderr)
-        return 130
+    return run_command(f"nasmc {args.command}", lambda: _run(args))
+
+
+def _run(args: argparse.Namespace) -> int:
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        if args.strict:
+            warnings.simplefilter("error", NasmcWarning)
+        warnings.showwarning = _show_warning
+        return args.run(args)
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:  # type: ignore[no-untyped-def]
