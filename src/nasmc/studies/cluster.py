@@ -179,26 +179,35 @@ class Progress:
         total: Runs in the study.
         done: Runs already finished (a resumed study).
         label: What is running (e.g. ``"nasmc sweep"``).
+        unit: What is counted (``"runs"``, ``"trials"``).
         mode: ``"bar"`` (tqdm), ``"lines"`` (a line every few seconds), ``"auto"`` (bar on a
             terminal, lines otherwise) or None (quiet).
         stream: Where to write; default stderr.
     """
 
     def __init__(
-        self, total: int, done: int = 0, label: str = "runs", mode: str | None = "auto", stream: TextIO | None = None
+        self,
+        total: int,
+        done: int = 0,
+        label: str = "runs",
+        mode: str | None = "auto",
+        stream: TextIO | None = None,
+        unit: str = "runs",
     ) -> None:
         self.stream = stream or sys.stderr
         if mode == "auto":
             mode = "bar" if self.stream.isatty() else "lines"
         self.mode = mode
-        self.total, self.done, self.failed, self.label = total, done, 0, label
+        self.total, self.done, self.failed, self.label, self.unit = total, done, 0, label, unit
         self._start, self._start_done = time.monotonic(), done
         self._last_line = 0.0
         self._bar = None
         if mode == "bar":
             from tqdm import tqdm
 
-            self._bar = tqdm(total=total, initial=done, desc=label, unit="run", file=self.stream, dynamic_ncols=True)
+            self._bar = tqdm(
+                total=total, initial=done, desc=label, unit=unit.rstrip("s"), file=self.stream, dynamic_ncols=True
+            )
             self._bar.set_postfix(failed=0)
 
     def update(self, runs: int, failed: int) -> None:
@@ -220,7 +229,7 @@ class Progress:
         fresh = self.done - self._start_done
         left = (self.total - self.done) * elapsed / fresh if fresh else float("nan")
         remaining = f"~{left:.0f} s left" if left == left else "time left unknown"
-        return f"{self.label}: {self.done}/{self.total} runs, {self.failed} failed, {remaining}"
+        return f"{self.label}: {self.done}/{self.total} {self.unit}, {self.failed} failed, {remaining}"
 
     def close(self) -> None:
         """Finish the bar."""

@@ -1,0 +1,295 @@
+"""Robust gain tuning with Optuna, every trial a small Monte Carlo on the Dask cluster.
+
+:func:`tune` searches a controller's gains as one log-scaled factor per gain (K1, K2, σ, Λ for
+the sliding-mode laws; Kp, Kd for PD + gravity and computed torque) around the scenario's
+derived gains, over [1/span, span], with Optuna's TPE sampler (seeded). The first trial is the
+derived gains themselves. A trial runs the controller on ``plants`` sampled plants (Latin
+hypercube over the mass scale ±30 % and the payload from 0 to twice the scenario's, one spawned
+vibration seed each) and its cost is
+
+    J = 95th percentile over the plants of ( max_j max_t |Δq_j| [deg] + w · max_j TV(τ_j) [N·m/s] )
+
+with the constraints: no run diverges, and the torque saturates in less than 1 % of the steps
+of every joint (TPE's ``constraints_func``). The best feasible gains are written to a
+``gains.json`` that ``nasmc run``, ``nasmc compare`` (``--gains FILE``), a study (``gains_file``)
+and :func:`apply_gains` accept, and tuned and derived gains are compared on ``held_out`` other
+plants (another seed) that the tuning never saw.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..common.output import atomic_write, check_writable
+from ..errors import ParameterError, StudyError
+from .cluster import Progress, Runner, connect
+from .study import study
+from .study_definition import SCALABLE_GAINS, parse_study
+from .study_worker import base_scenario
+
+if TYPE_CHECKING:
+    from .scenarios import Scenario
+
+#: The largest share of steps a joint's torque may be saturated in a feasible trial.
+MAX_SATURATION = 0.01
+#: Default weight of TV(τ) in the cost [deg per N·m/s].
+TV_WEIGHT = 1e-4
+#: Seed offset of the held-out plants.
+HELD_OUT_SEED = 1_000_003
+#: Format tag of gains files.
+GAINS_FORMAT = "nasmc-gains-1"
+
+
+def load_gains(path: str | Path) -> dict[str, Any]:
+    """Read a gains file written by :func:`tune` (or by hand: ``{"controller": ..., "gains": {...}}``).
+
+    Raises:
+        StudyError: Missing file, not JSON, or without a controller name and a gains table.
+    """
+    from ..control import CONTROLLERS
+
+    file = Path(path)
+    if not file.is_file():
+        raise StudyError("gains_file", f"{file} does not exist; write one with `nasmc tune`")
+    try:
+        data = json.loads(file.read_text(encoding="utf-8"))
+    except ValueError as error:
+        raise StudyError("gains_file", f"{file} is not JSON ({error})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("gains"), dict):
+        raise StudyError("gains_file", f'{file} needs a "gains" object (keyword arguments of the controller)')
+    if data.get("controller") not in CONTROLLERS:
+        raise StudyError("gains_file", f'{file}: "controller" must be one of {", ".join(CONTROLLERS)}')
+    return data
+
+
+def apply_gains(scenario: Scenario, gains: str | Path | Mapping[str, Any]) -> Scenario:
+    """The scenario with a controller's gains replaced by those of a gains file (or its loaded mapping).
+
+    Raises:
+        StudyError: A bad gains file, or gains for another robot (wrong number of joints).
+    """
+    data = load_gains(gains) if isinstance(gains, str | Path) else dict(gains)
+    name, values = data["controller"], dict(data["gains"])
+    robot = data.get("robot")
+    ndof = scenario.model.ndof
+    for key, value in values.items():
+        if isinstance(value, list) and key in SCALABLE_GAINS and len(value) != ndof:
+            raise StudyError(
+                "gains_file",
+                f"{key} has {len(value)} values, {scenario.model.name} {ndof} joints"
+                + (f" (the file was tuned on {robot})" if robot else ""),
+            )
+    merged = {key: dict(value) for key, value in scenario.gains.items()}
+    merged[name] = {**merged.get(name, {}), **values}
+    return dataclasses.replace(scenario, gains=merged, name=f"{scenario.name}, {name} gains from a gains file")
+
+
+def _plant_factors(scenario: Scenario, mass_spread: float) -> dict[str, Any]:
+    heaviest = 2.0 * (
+        scenario.payload.mass if scenario.payload else 0.1 * float(scenario.model.parameters[0::10].sum())
+    )
+    return {
+        "mass_scale": {"low": 1.0 - mass_spread, "high": 1.0 + mass_spread},
+        "payload_mass": {"low": 0.0, "high": heaviest},
+        "vibration_seed": "spawn",
+    }
+
+
+def _evaluate(definition: dict[str, Any], gains: Mapping[str, Any], runner: Runner, tv_weight: float) -> dict[str, Any]:
+    """Run the controller with ``gains`` on the definition's plants; the cost and its parts."""
+    controller = definition["controllers"][0]
+    table = study({**definition, "gains": {controller: dict(gains)}}, runner=runner, progress=None).table
+    diverged = int((table["status"] != "ok").sum())
+    saturation = float(table["saturation_fraction"].max()) if diverged < len(table) else math.nan
+    per_plant = table["err_max_deg"] + tv_weight * table["tau_variation_nm_per_s"]
+    return {
+        "cost": float(np.quantile(per_plant, 0.95)) if diverged == 0 else math.inf,
+        "p95_err_max_deg": float(np.quantile(table["err_max_deg"], 0.95)) if diverged == 0 else None,
+        "worst_err_max_deg": float(table["err_max_deg"].max()) if diverged == 0 else None,
+        "mean_tv_nm_per_s": float(table["tau_variation_nm_per_s"].mean()) if diverged == 0 else None,
+        "max_saturation": saturation if math.isfinite(saturation) else None,
+        "diverged": diverged,
+        "plants": len(table),
+    }
+
+
+def tune(
+    robot: str,
+    controller: str = "adaptive_sliding_mode",
+    *,
+    trials: int = 30,
+    plants: int = 8,
+    held_out: int = 16,
+    duration: float | None = None,
+    control_rate: float | None = None,
+    tv_weight: float = TV_WEIGHT,
+    span: float = 10.0,
+    mass_spread: float = 0.3,
+    seed: int = 0,
+    out: str | Path | None = "gains.json",
+    force: bool = False,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    runner: Runner | None = None,
+    progress: str | None = "auto",
+) -> dict[str, Any]:
+    """Tune a controller's gains for robustness (see the module docstring for the cost).
+
+    Args:
+        robot: Example name or URDF path.
+        controller: The controller whose gains are tuned.
+        trials: Optuna trials (the first is the derived gains).
+        plants: Sampled plants per trial.
+        held_out: Plants of the final comparison, sampled with another seed.
+        duration: Simulated time per run [s] (the scenario's by default).
+        control_rate: Control rate [Hz] (the scenario's by default).
+        tv_weight: w of the cost [deg per N·m/s].
+        span: Each gain's factor lies in [1/span, span] (log-uniform).
+        mass_spread: Plant mass scale in [1 − spread, 1 + spread].
+        seed: Seed of the sampler and of the tuning plants.
+        out: The gains file to write, or None.
+        force: Overwrite ``out``.
+        workers: Worker processes (see :func:`nasmc.studies.study.study`).
+        scheduler: Address of an existing Dask scheduler.
+        runner: An open runner to use instead.
+        progress: Progress mode for the trials.
+
+    Returns:
+        The report: the tuned and derived gains, their costs on the tuning plants and their
+        measures on the held-out plants, the trials, and the file written.
+    """
+    import optuna
+
+    if trials < 1 or plants < 1 or held_out < 1 or not span > 1:
+        raise ParameterError("trials/plants/held_out/span", (trials, plants, held_out, span), "use >= 1 and span > 1")
+    if out is not None:
+        check_writable([Path(out)], force)
+    base = base_scenario(parse_study({"robot": robot, "duration": duration, "control_rate": control_rate}))
+    if controller not in base.gains:
+        raise StudyError("controller", f"{controller!r} has no gains in {base.name}")
+    derived = dict(base.gains[controller])
+    keys = [key for key in SCALABLE_GAINS if key in derived and np.all(np.asarray(derived[key], dtype=float) > 0)]
+    common = {
+        "robot": robot,
+        "duration": duration,
+        "control_rate": control_rate,
+        "controllers": [controller],
+        "sampling": "lhs",
+        "factors": _plant_factors(base, mass_spread),
+    }
+    tuning_plants = {**common, "samples": plants, "seed": seed}
+    held_plants = {**common, "samples": held_out, "seed": seed + HELD_OUT_SEED}
+
+    def scaled(scales: Mapping[str, float]) -> dict[str, Any]:
+        gains = dict(derived)
+        for key in keys:
+            gains[key] = (np.asarray(derived[key], dtype=float) * scales[key]).tolist()
+        return gains
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    search = _search(seed)
+    search.enqueue_trial({f"scale_{key}": 1.0 for key in keys})
+    bar = Progress(trials, 0, f"tune {controller} on {robot}", progress, unit="trials") if progress else None
+    with _open(runner, workers, scheduler) as opened:
+
+        def objective(trial: optuna.Trial) -> float:
+            scales = {key: trial.suggest_float(f"scale_{key}", 1.0 / span, span, log=True) for key in keys}
+            measured = _evaluate(tuning_plants, scaled(scales), opened, tv_weight)
+            _constrain(trial, measured)
+            if bar is not None:
+                bar.update(1, int(measured["diverged"] > 0))
+            return measured["cost"] if math.isfinite(measured["cost"]) else 1e9
+
+        try:
+            search.optimize(objective, n_trials=trials)
+        finally:
+            if bar is not None:
+                bar.close()
+        feasible = [t for t in search.trials if t.user_attrs.get("feasible")]
+        best = min(feasible, key=lambda t: t.value) if feasible else None
+        tuned = scaled({key: best.params[f"scale_{key}"] for key in keys}) if best else None
+        report_held = {"derived": _evaluate(held_plants, derived, opened, tv_weight)}
+        if tuned is not None:
+            report_held["tuned"] = _evaluate(held_plants, tuned, opened, tv_weight)
+    return _tune_report(locals(), search, feasible, out, force)
+
+
+def _tune_report(values: dict[str, Any], search: Any, feasible: list[Any], out: Any, force: bool) -> dict[str, Any]:
+    best, keys = values["best"], values["keys"]
+    report: dict[str, Any] = {
+        "command": "tune",
+        "robot": values["robot"],
+        "controller": values["controller"],
+        "scenario": values["base"].name,
+        "cost": "p95 over plants of (max_j max|Δq_j| [deg] + w · max_j TV(τ_j) [N·m/s]); "
+        f"w = {values['tv_weight']:g}; constraints: no divergence, saturation < {100 * MAX_SATURATION:g} %",
+        "tv_weight": values["tv_weight"],
+        "trials": len(search.trials),
+        "feasible_trials": len(feasible),
+        "plants": values["plants"],
+        "held_out_plants": values["held_out"],
+        "scales": None if best is None else {key: best.params[f"scale_{key}"] for key in keys},
+        "tuning_cost": None if best is None else best.value,
+        "derived_tuning_cost": search.trials[0].value,
+        "held_out": values["report_held"],
+        "gains": _shown(values["tuned"]),
+        "derived_gains": _shown(values["derived"]),
+        "history": [t.value for t in search.trials],
+        "file": None,
+    }
+    if best is not None and out is not None:
+        content = {
+            "format": GAINS_FORMAT,
+            "robot": values["robot"],
+            "controller": values["controller"],
+            "gains": values["tuned"],
+            "scales": report["scales"],
+            "tuning_cost": report["tuning_cost"],
+            "held_out": report["held_out"],
+        }
+        text = json.dumps(content, indent=2).encode()
+        atomic_write(Path(out), lambda handle: handle.write(text))
+        report["file"] = str(out)
+    return report
+
+
+def _search(seed: int) -> Any:
+    """An Optuna study with a seeded TPE sampler that respects the trials' constraints."""
+    import optuna
+
+    if hasattr(optuna.trial.Trial, "set_constraint"):  # Optuna >= 5
+        sampler = optuna.samplers.TPESampler(seed=seed)
+    else:
+        sampler = optuna.samplers.TPESampler(seed=seed, constraints_func=lambda t: t.user_attrs["constraints"])
+    return optuna.create_study(direction="minimize", sampler=sampler)
+
+
+def _constrain(trial: Any, measured: dict[str, Any]) -> None:
+    """Record a trial's constraints (≤ 0 feasible): no divergence, saturation below MAX_SATURATION."""
+    saturation = measured["max_saturation"] if measured["max_saturation"] is not None else 1.0
+    constraints = {"diverged": float(measured["diverged"]), "saturation": saturation - MAX_SATURATION}
+    trial.set_user_attr("constraints", list(constraints.values()))
+    trial.set_user_attr("feasible", all(value <= 0 for value in constraints.values()))
+    trial.set_user_attr("measured", measured)
+    if hasattr(trial, "set_constraint"):
+        for key, value in constraints.items():
+            trial.set_constraint(key, value)
+
+
+def _shown(gains: Mapping[str, Any] | None) -> dict[str, Any] | None:
+    if gains is None:
+        return None
+    return {key: value for key, value in gains.items() if key != "theta0"}
+
+
+def _open(runner: Runner | None, workers: int | None, scheduler: str | None) -> Any:
+    import contextlib
+
+    return contextlib.nullcontext(runner) if runner is not None else connect(workers, scheduler)
