@@ -1,0 +1,87 @@
+// nasmc's compiled core: a robot arm seen in joint coordinates, its dynamics from Pinocchio.
+//
+// This header includes Eigen only; Pinocchio stays behind a pointer (see arm.cpp), so the
+// control laws and the loop compile in seconds, and only arm.cpp pays for Pinocchio's headers.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+
+namespace pinocchio {
+template <typename Scalar, int Options, template <typename, int> class JointCollectionTpl>
+struct ModelTpl;
+template <typename Scalar, int Options>
+struct JointCollectionDefaultTpl;
+}  // namespace pinocchio
+
+namespace nasmc {
+
+using Vector = Eigen::VectorXd;
+using Matrix = Eigen::MatrixXd;
+using VectorRef = Eigen::Ref<const Eigen::VectorXd>;
+using PinocchioModel = pinocchio::ModelTpl<double, 0, pinocchio::JointCollectionDefaultTpl>;
+
+/// A fixed-base arm with one-degree-of-freedom joints (revolute, continuous, prismatic).
+///
+/// Every method takes joint coordinates: one angle [rad] or displacement [m] per degree of
+/// freedom, also for continuous joints, whose (cos, sin) pair in Pinocchio's configuration is
+/// computed here exactly as nasmc.Robot.configuration does it. Each Arm owns its Pinocchio Data;
+/// the references returned point into buffers that the next call overwrites.
+class Arm {
+ public:
+  /// An arm from a Pinocchio model (copied).
+  explicit Arm(const PinocchioModel& model);
+  /// An arm from Pinocchio's text serialisation of a Model (Python: ``model.saveToString()``).
+  static Arm from_string(const std::string& serialized);
+  Arm(const Arm& other);
+  Arm& operator=(const Arm& other);
+  Arm(Arm&& other) noexcept;
+  Arm& operator=(Arm&& other) noexcept;
+  ~Arm();
+
+  int ndof() const;
+  int nq() const;
+  /// Bodies that carry inertial parameters (one per joint): Y has 10 columns per body.
+  int body_count() const;
+  bool has_continuous_joints() const;
+  const PinocchioModel& model() const;
+
+  /// Pinocchio's configuration for joint coordinates q: q itself, except (cos q_i, sin q_i) for
+  /// continuous joints.
+  const Vector& configuration(const VectorRef& q);
+
+  /// M(q), full and symmetric [kg·m²] (Eq. 1).
+  const Matrix& mass_matrix(const VectorRef& q);
+  /// C(q, dq), Pinocchio's Christoffel-consistent factorisation [N·m·s] (Eq. 1).
+  const Matrix& coriolis_matrix(const VectorRef& q, const VectorRef& dq);
+  /// g(q) [N·m] (Eq. 1).
+  const Vector& gravity(const VectorRef& q);
+  /// M ddq + C dq + g (RNEA) [N·m].
+  const Vector& inverse_dynamics(const VectorRef& q, const VectorRef& dq, const VectorRef& ddq);
+  /// M⁻¹ (τ − C dq − g) (ABA) [rad/s²].
+  const Vector& forward_dynamics(const VectorRef& q, const VectorRef& dq, const VectorRef& tau);
+  /// Pinocchio's joint-torque regressor R(q, v, a): R θ = M a + C(q, v) v + g.
+  const Matrix& joint_torque_regressor(const VectorRef& q, const VectorRef& v, const VectorRef& a);
+  /// The Slotine–Li regressor of Eq. 11: Y θ = M ddq_r + C(q, dq) dq_r + g, by polarisation of
+  /// two Pinocchio regressors at v1 = ¾ dq + ¼ dq_r and v2 = 3/2 dq − ½ dq_r, Y = (4 R1 − R2) / 3.
+  const Matrix& regressor(const VectorRef& q, const VectorRef& dq, const VectorRef& dq_r, const VectorRef& ddq_r);
+  /// The two polarised regressors R1 and R2 of regressor(), into first and second (no combination).
+  void polarised_regressors(const VectorRef& q, const VectorRef& dq, const VectorRef& dq_r, const VectorRef& ddq_r,
+                            Matrix& first, Matrix& second);
+
+  /// The same calls on Pinocchio's configuration (size nq) directly: no coordinate mapping.
+  const Vector& aba_raw(const VectorRef& configuration, const VectorRef& dq, const VectorRef& tau);
+  const Vector& rnea_raw(const VectorRef& configuration, const VectorRef& dq, const VectorRef& ddq);
+  const Vector& gravity_raw(const VectorRef& configuration);
+  const Matrix& crba_raw(const VectorRef& configuration);  // upper triangle only, as Pinocchio leaves it
+  const Matrix& coriolis_raw(const VectorRef& configuration, const VectorRef& dq);
+  const Matrix& regressor_raw(const VectorRef& configuration, const VectorRef& v, const VectorRef& a);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  explicit Arm(std::unique_ptr<Impl> impl);
+};
+
+}  // namespace nasmc

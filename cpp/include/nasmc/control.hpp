@@ -1,0 +1,111 @@
+// nasmc's five control laws in C++, computing exactly what the Python classes of nasmc.control do.
+//
+// Notation (the paper, Mustafa, Hamarash and Crane 2020): Δq = q_d − q, the sliding variable
+// η = Δq̇ + σ Δq (Eq. 3), the reference motion dq_r = dq_d + σ Δq, ddq_r = ddq_d + σ Δq̇, and the
+// Slotine–Li regressor Y with Y θ = M ddq_r + C(q, dq) dq_r + g (Eq. 11).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "nasmc/arm.hpp"
+
+namespace nasmc {
+
+/// The switching term s(η): the paper's sign, or a boundary layer of width `boundary` [rad/s].
+enum class Switching { sign = 0, sat = 1, tanh = 2 };
+
+/// s(η) for one entry.
+double switch_value(Switching kind, double eta, double boundary);
+
+/// A digital joint-torque controller: step() once per control period, its torque held (ZOH).
+class Controller {
+ public:
+  explicit Controller(Arm arm) : arm_(std::move(arm)), tau_(Vector::Zero(arm_.ndof())) {}
+  virtual ~Controller() = default;
+  /// The torque τ [N·m] for this period; updates the internal state over `period` [s].
+  virtual const Vector& step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                             const VectorRef& ddq_d, double period) = 0;
+  /// Return the internal state to its initial value.
+  virtual void reset() {}
+  /// η of the last step (Eq. 3), or nullptr for a law without one.
+  virtual const Vector* sliding_variable() const { return nullptr; }
+  /// The current estimate θ̂, or nullptr for a law that estimates nothing.
+  virtual Vector* estimate() { return nullptr; }
+  /// The controller's model.
+  Arm& arm() { return arm_; }
+  int ndof() const { return arm_.ndof(); }
+
+ protected:
+  Arm arm_;
+  Vector tau_;
+};
+
+/// τ = Kp Δq + Kd Δq̇ + ĝ(q) (Takegaki and Arimoto 1981); nasmc.PDGravity.
+class PDGravity : public Controller {
+ public:
+  PDGravity(Arm arm, Vector Kp, Vector Kd);
+  const Vector& step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                     const VectorRef& ddq_d, double period) override;
+
+ private:
+  Vector Kp_, Kd_;
+};
+
+/// τ = RNEA(q, q̇, q̈_d + Kd Δq̇ + Kp Δq) of the model; nasmc.ComputedTorque.
+class ComputedTorque : public Controller {
+ public:
+  ComputedTorque(Arm arm, Vector Kp, Vector Kd);
+  const Vector& step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                     const VectorRef& ddq_d, double period) override;
+
+ private:
+  Vector Kp_, Kd_, acceleration_;
+};
+
+/// τ = M̂ ddq_r + Ĉ dq_r + ĝ + K1 η + K2 s(η), by RNEA and Ĉ (dq_r − dq); nasmc.SlidingMode.
+class SlidingMode : public Controller {
+ public:
+  SlidingMode(Arm arm, Vector K1, Vector K2, Vector sigma, Switching switching, double boundary);
+  const Vector& step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                     const VectorRef& ddq_d, double period) override;
+  void reset() override { eta_.setZero(); }
+  const Vector* sliding_variable() const override { return &eta_; }
+
+ private:
+  Vector K1_, K2_, sigma_, eta_, dq_r_, ddq_r_, model_torque_;
+  Switching switching_;
+  double boundary_;
+};
+
+/// Options of the adaptation law of AdaptiveSlidingMode.
+struct Adaptation {
+  Vector Lambda;           ///< Adaptation gain per adapted parameter.
+  Vector theta0;           ///< θ̂(0), the leakage's target.
+  Vector lower, upper;     ///< Projection box (±inf for none).
+  double leakage = 0.0;    ///< ν [1/s] of the σ-modification.
+  std::vector<int> columns;  ///< Columns of Y that are adapted (all, or the base parameters').
+};
+
+/// τ = Y θ̂ + K1 η + K2 s(η) (Eq. 13), then θ̂ += T Λ ⊙ Yᵀ η − T ν (θ̂ − θ̂(0)), projected onto
+/// the box; nasmc.AdaptiveSlidingMode (and nasmc.SlotineLi with K2 = 0).
+class AdaptiveSlidingMode : public Controller {
+ public:
+  AdaptiveSlidingMode(Arm arm, Vector K1, Vector K2, Vector sigma, Adaptation adaptation, Switching switching,
+                      double boundary);
+  const Vector& step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                     const VectorRef& ddq_d, double period) override;
+  void reset() override;
+  const Vector* sliding_variable() const override { return &eta_; }
+  Vector* estimate() override { return &theta_; }
+
+ private:
+  Vector K1_, K2_, sigma_;
+  Adaptation adaptation_;
+  Switching switching_;
+  double boundary_;
+  Vector theta_, eta_, dq_r_, ddq_r_;
+  Matrix first_, second_;
+};
+
+}  // namespace nasmc

@@ -1,0 +1,159 @@
+// The only translation unit of the core that includes Pinocchio's algorithms. It calls them with
+// the argument types that libpinocchio_default instantiates (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION),
+// so the compiler reuses the library's code instead of instantiating its own.
+#include "nasmc/arm.hpp"
+
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/regressor.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/multibody/data.hpp>
+#include <pinocchio/multibody/model.hpp>
+
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+namespace nasmc {
+
+using Model = pinocchio::Model;
+using Data = pinocchio::Data;
+using PinRef = Eigen::Ref<const Eigen::VectorXd>;
+
+struct Arm::Impl {
+  Model model;
+  Data data;
+  std::vector<std::pair<int, int>> continuous;  // (idx_q, idx_v) of continuous joints
+  std::vector<std::pair<int, int>> plain;       // (idx_q, idx_v) of the others
+  Vector config;
+  Matrix mass;
+  Matrix regressor;
+  Matrix first;
+  Vector velocity;
+
+  explicit Impl(const Model& m) : model(m), data(m) {
+    for (int j = 1; j < model.njoints; ++j) {
+      const auto& joint = model.joints[j];
+      if (joint.nv() != 1 || (joint.nq() != 1 && joint.nq() != 2)) {
+        throw std::invalid_argument("nasmc: joint " + model.names[j] +
+                                    " is not a one-degree-of-freedom revolute, continuous or prismatic joint");
+      }
+      (joint.nq() == 2 ? continuous : plain).emplace_back(joint.idx_q(), joint.idx_v());
+    }
+    config = Vector::Zero(model.nq);
+    mass = Matrix::Zero(model.nv, model.nv);
+    regressor = Matrix::Zero(model.nv, 10 * (model.njoints - 1));
+    first = regressor;
+    velocity = Vector::Zero(model.nv);
+  }
+
+  // Robot._config of nasmc.model.robot, entry by entry.
+  const Vector& configure(const VectorRef& q) {
+    if (continuous.empty()) {
+      config = q;
+      return config;
+    }
+    for (const auto& [iq, iv] : plain) config[iq] = q[iv];
+    for (const auto& [iq, iv] : continuous) {
+      config[iq] = std::cos(q[iv]);
+      config[iq + 1] = std::sin(q[iv]);
+    }
+    return config;
+  }
+};
+
+Arm::Arm(const PinocchioModel& model) : impl_(std::make_unique<Impl>(model)) {}
+Arm::Arm(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Arm::Arm(const Arm& other) : impl_(std::make_unique<Impl>(other.impl_->model)) {}
+Arm& Arm::operator=(const Arm& other) {
+  if (this != &other) impl_ = std::make_unique<Impl>(other.impl_->model);
+  return *this;
+}
+Arm::Arm(Arm&& other) noexcept = default;
+Arm& Arm::operator=(Arm&& other) noexcept = default;
+Arm::~Arm() = default;
+
+int Arm::ndof() const { return impl_->model.nv; }
+int Arm::nq() const { return impl_->model.nq; }
+int Arm::body_count() const { return impl_->model.njoints - 1; }
+bool Arm::has_continuous_joints() const { return !impl_->continuous.empty(); }
+const PinocchioModel& Arm::model() const { return impl_->model; }
+
+const Vector& Arm::configuration(const VectorRef& q) { return impl_->configure(q); }
+
+const Matrix& Arm::mass_matrix(const VectorRef& q) {
+  const Matrix& upper = crba_raw(impl_->configure(q));
+  Matrix& mass = impl_->mass;
+  mass.triangularView<Eigen::Upper>() = upper.triangularView<Eigen::Upper>();
+  mass.triangularView<Eigen::StrictlyLower>() = upper.transpose().triangularView<Eigen::StrictlyLower>();
+  return mass;
+}
+
+const Matrix& Arm::coriolis_matrix(const VectorRef& q, const VectorRef& dq) {
+  return coriolis_raw(impl_->configure(q), dq);
+}
+
+const Vector& Arm::gravity(const VectorRef& q) { return gravity_raw(impl_->configure(q)); }
+
+const Vector& Arm::inverse_dynamics(const VectorRef& q, const VectorRef& dq, const VectorRef& ddq) {
+  return rnea_raw(impl_->configure(q), dq, ddq);
+}
+
+const Vector& Arm::forward_dynamics(const VectorRef& q, const VectorRef& dq, const VectorRef& tau) {
+  return aba_raw(impl_->configure(q), dq, tau);
+}
+
+const Matrix& Arm::joint_torque_regressor(const VectorRef& q, const VectorRef& v, const VectorRef& a) {
+  return regressor_raw(impl_->configure(q), v, a);
+}
+
+void Arm::polarised_regressors(const VectorRef& q, const VectorRef& dq, const VectorRef& dq_r,
+                               const VectorRef& ddq_r, Matrix& first, Matrix& second) {
+  Impl& s = *impl_;
+  const Vector& config = s.configure(q);
+  s.velocity = 0.75 * dq + 0.25 * dq_r;
+  first = regressor_raw(config, s.velocity, ddq_r);
+  s.velocity = 1.5 * dq - 0.5 * dq_r;
+  second = regressor_raw(config, s.velocity, ddq_r);
+}
+
+const Matrix& Arm::regressor(const VectorRef& q, const VectorRef& dq, const VectorRef& dq_r,
+                             const VectorRef& ddq_r) {
+  Impl& s = *impl_;
+  polarised_regressors(q, dq, dq_r, ddq_r, s.first, s.regressor);
+  s.regressor = (4.0 / 3.0) * s.first + (-1.0 / 3.0) * s.regressor;
+  return s.regressor;
+}
+
+const Vector& Arm::aba_raw(const VectorRef& configuration, const VectorRef& dq, const VectorRef& tau) {
+  return pinocchio::aba(impl_->model, impl_->data, PinRef(configuration), PinRef(dq), PinRef(tau),
+                        pinocchio::Convention::LOCAL);
+}
+
+const Vector& Arm::rnea_raw(const VectorRef& configuration, const VectorRef& dq, const VectorRef& ddq) {
+  return pinocchio::rnea(impl_->model, impl_->data, PinRef(configuration), PinRef(dq), PinRef(ddq));
+}
+
+const Vector& Arm::gravity_raw(const VectorRef& configuration) {
+  return pinocchio::computeGeneralizedGravity(impl_->model, impl_->data, PinRef(configuration));
+}
+
+const Matrix& Arm::crba_raw(const VectorRef& configuration) {
+  return pinocchio::crba(impl_->model, impl_->data, PinRef(configuration), pinocchio::Convention::LOCAL);
+}
+
+const Matrix& Arm::coriolis_raw(const VectorRef& configuration, const VectorRef& dq) {
+  return pinocchio::computeCoriolisMatrix(impl_->model, impl_->data, PinRef(configuration), PinRef(dq));
+}
+
+const Matrix& Arm::regressor_raw(const VectorRef& configuration, const VectorRef& v, const VectorRef& a) {
+  // libpinocchio instantiates the regressor for plain vectors (not Ref).
+  static thread_local Vector cfg, vel, acc;
+  cfg = configuration;
+  vel = v;
+  acc = a;
+  return pinocchio::computeJointTorqueRegressor(impl_->model, impl_->data, cfg, vel, acc);
+}
+
+}  // namespace nasmc

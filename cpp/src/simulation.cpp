@@ -1,0 +1,126 @@
+// nasmc.simulate's loop (nasmc.simulation.simulator), step for step in the same order.
+#include "nasmc/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace nasmc {
+
+namespace {
+using RowMap = Eigen::Map<const Vector>;
+using RowOut = Eigen::Map<Vector>;
+
+struct Stages {
+  Vector q2, v2, q3, v3, q4, v4, a1, a2, a3;
+  explicit Stages(int n)
+      : q2(n), v2(n), q3(n), v3(n), q4(n), v4(n), a1(n), a2(n), a3(n) {}
+};
+}  // namespace
+
+double rk4(Arm& arm, const VectorRef& q, const VectorRef& dq, const VectorRef& u, double h, Eigen::Ref<Vector> q_out,
+           Eigen::Ref<Vector> dq_out) {
+  const int n = arm.ndof();
+  static thread_local Stages s(0);
+  if (s.q2.size() != n) s = Stages(n);
+  const double half = 0.5 * h;
+  const double sixth = h / 6.0;
+  s.a1 = arm.forward_dynamics(q, dq, u);
+  for (int i = 0; i < n; ++i) {
+    s.q2[i] = q[i] + half * dq[i];
+    s.v2[i] = dq[i] + half * s.a1[i];
+  }
+  s.a2 = arm.forward_dynamics(s.q2, s.v2, u);
+  for (int i = 0; i < n; ++i) {
+    s.q3[i] = q[i] + half * s.v2[i];
+    s.v3[i] = dq[i] + half * s.a2[i];
+  }
+  s.a3 = arm.forward_dynamics(s.q3, s.v3, u);
+  for (int i = 0; i < n; ++i) {
+    s.q4[i] = q[i] + h * s.v3[i];
+    s.v4[i] = dq[i] + h * s.a3[i];
+  }
+  const Vector& a4 = arm.forward_dynamics(s.q4, s.v4, u);
+  double largest = 0.0;
+  bool finite = true;
+  for (int i = 0; i < n; ++i) {
+    const double position = q[i] + sixth * (dq[i] + 2.0 * (s.v2[i] + s.v3[i]) + s.v4[i]);
+    const double velocity = dq[i] + sixth * (s.a1[i] + 2.0 * (s.a2[i] + s.a3[i]) + a4[i]);
+    q_out[i] = position;
+    dq_out[i] = velocity;
+    finite = finite && std::isfinite(position) && std::isfinite(velocity);
+    largest = std::max(largest, std::abs(velocity));
+  }
+  return finite ? largest : std::numeric_limits<double>::quiet_NaN();
+}
+
+long run_steps(Controller& controller, Plant& plant, std::size_t& plant_index, const Inputs& in, Logs& logs,
+               long steps, int substeps, double period, double velocity_bound, long begin, long end) {
+  const int n = controller.ndof();
+  const double h = period / substeps;
+  Vector measured_q(n), measured_dq(n), tau(n), u(n);
+  Vector scratch[2][2] = {{Vector(n), Vector(n)}, {Vector(n), Vector(n)}};
+  Vector* estimate = controller.estimate();
+  const long parameters = estimate ? estimate->size() : 0;
+  using clock = std::chrono::steady_clock;
+  for (long k = begin; k < end; ++k) {
+    RowOut q(logs.q + k * n, n), dq(logs.dq + k * n, n);
+    const double* q_seen = q.data();
+    const double* dq_seen = dq.data();
+    if (in.position_noise != nullptr) {  // the sensor: delay, noise, quantisation
+      const long sample = std::max(k - in.delay, 0L);
+      for (int i = 0; i < n; ++i) {
+        double value = logs.q[sample * n + i] + in.position_noise[sample * n + i];
+        if (in.resolution != nullptr) value = std::nearbyint(value / in.resolution[i]) * in.resolution[i];
+        measured_q[i] = value;
+        measured_dq[i] = logs.dq[sample * n + i] + in.velocity_noise[sample * n + i];
+      }
+      q_seen = measured_q.data();
+      dq_seen = measured_dq.data();
+    }
+    if (logs.theta != nullptr) std::copy_n(estimate->data(), parameters, logs.theta + k * parameters);
+    const auto start = clock::now();
+    const Vector& command = controller.step(RowMap(q_seen, n), RowMap(dq_seen, n), RowMap(in.q_des + k * n, n),
+                                            RowMap(in.dq_des + k * n, n), RowMap(in.ddq_des + k * n, n), period);
+    const auto stop = clock::now();
+    if (logs.call_seconds != nullptr) logs.call_seconds[k] = std::chrono::duration<double>(stop - start).count();
+    tau = command;
+    if (in.torque_limit != nullptr) {
+      for (int i = 0; i < n; ++i) {
+        const double limit = in.torque_limit[i];
+        logs.saturated[i] += std::abs(tau[i]) > limit;
+        tau[i] = std::min(std::max(tau[i], -limit), limit);
+      }
+    }
+    std::copy_n(tau.data(), n, logs.tau + k * n);
+    if (logs.eta != nullptr) std::copy_n(controller.sliding_variable()->data(), n, logs.eta + k * n);
+    if (plant_index + 1 < plant.arms.size() && plant.change_steps[plant_index] == k) ++plant_index;
+    Arm& arm = *plant.arms[plant_index];
+    RowOut q_end(logs.q + (k + 1) * n, n), dq_end(logs.dq + (k + 1) * n, n);
+    double fastest = 0.0;
+    const Vector* state_q = nullptr;
+    const Vector* state_dq = nullptr;
+    for (int s = 0; s < substeps; ++s) {
+      const double* disturbance = in.applied + (k * substeps + s) * n;
+      for (int i = 0; i < n; ++i) u[i] = tau[i] - disturbance[i];
+      const bool last = s == substeps - 1;
+      Vector& q_next = scratch[s % 2][0];
+      Vector& dq_next = scratch[s % 2][1];
+      if (s == 0 && last) {
+        fastest = rk4(arm, q, dq, u, h, q_end, dq_end);
+      } else if (s == 0) {
+        fastest = rk4(arm, q, dq, u, h, q_next, dq_next);
+      } else if (last) {
+        fastest = rk4(arm, *state_q, *state_dq, u, h, q_end, dq_end);
+      } else {
+        fastest = rk4(arm, *state_q, *state_dq, u, h, q_next, dq_next);
+      }
+      state_q = &q_next;
+      state_dq = &dq_next;
+    }
+    if (!(fastest <= velocity_bound)) return k;  // also catches NaN
+  }
+  return -1;
+}
+
+}  // namespace nasmc
