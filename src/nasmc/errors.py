@@ -123,6 +123,7 @@ class ParameterError(NasmcError, ValueError):
     def __init__(self, argument: str, value: object, problem: str) -> None:
         self.argument = argument
         self.value = value
+        self.problem = problem
         super().__init__(f"{argument}={value!r}: {problem}")
 
 

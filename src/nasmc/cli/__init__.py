@@ -11,8 +11,9 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from ..errors import NasmcWarning
+from ..errors import NasmcWarning, ParameterError
 from . import bench, model, paper, robustness, runs, studies, views
+from .arguments import as_typed, check_arguments
 from .common import CONTROLLER_NAMES
 from .process import OneLineParser, run_command
 
@@ -68,12 +69,16 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    check_arguments(args)
     with warnings.catch_warnings():
         warnings.simplefilter("default")
         if args.strict:
             warnings.simplefilter("error", NasmcWarning)
         warnings.showwarning = _show_warning
-        return args.run(args)
+        try:
+            return args.run(args)
+        except ParameterError as error:
+            raise as_typed(error, args) from None
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:  # type: ignore[no-untyped-def]

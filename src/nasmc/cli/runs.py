@@ -21,7 +21,7 @@ def _run_run(args: argparse.Namespace) -> int:
     from ..studies.compare import check_run_outputs, format_metrics, run_and_save
 
     chosen = scenario_from(args)
-    out = args.out or f"run_{chosen.model.name}_{args.controller}"
+    out = args.out if args.out is not None else f"run_{chosen.model.name}_{args.controller}"
     check_run_outputs(chosen, args.controller, out, args.force)  # fails before anything runs
     show = not args.json and sys.stderr.isatty()
     if not args.json:

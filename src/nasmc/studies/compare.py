@@ -31,8 +31,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..common.output import check_writable
-from ..errors import SimulationError, UnknownNameError
+from ..common.output import check_folder_target, output_folder
+from ..errors import ParameterError, SimulationError, UnknownNameError
 from ..results.result import Result
 from ..simulation.simulator import simulate
 from .scenarios import Scenario
@@ -352,6 +352,9 @@ def format_metrics(result: Result) -> str:
     return "\n".join(lines)
 
 
+#: The fewest control steps a saved run may have (its metrics need three samples).
+MIN_STEPS = 3
+
 #: Files :func:`run_and_save` writes, by key.
 RUN_FILES = {
     "result": "result.npz",
@@ -369,15 +372,37 @@ def run_files(out: str | Path, estimates: bool) -> dict[str, Path]:
 
 
 def check_run_outputs(scenario: Scenario, name: str, out: str | Path, force: bool = False) -> dict[str, Path]:
-    """The files :func:`run_and_save` would write for this controller, refused if they exist.
+    """The files :func:`run_and_save` would write for this controller, refused if they cannot be.
+
+    Checked before anything runs: the folder's path, its disk (writable, not full), and an
+    earlier run in it (see :func:`nasmc.common.output.check_folder_target`); and that the
+    run has the three control steps the metrics need.
 
     Raises:
         UnknownNameError: The scenario has no gains for ``name``.
-        OutputExistsError: Some exist and ``force`` is false.
+        OutputExistsError: ``out`` holds an earlier run and ``force`` is false.
+        OutputError: ``out`` cannot be written.
+        ParameterError: The run is shorter than three control steps.
     """
     targets = run_files(out, scenario.controller(name).estimate is not None)
-    check_writable(list(targets.values()), force)
+    check_folder_target(out, force, RUN_FILES.values())
+    check_run_length(scenario.duration, scenario.control_rate)
     return targets
+
+
+def check_run_length(duration: float, control_rate: float) -> None:
+    """Refuse a run shorter than the three control steps its metrics and figures need.
+
+    Raises:
+        ParameterError: Naming the duration [s] and the shortest one accepted.
+    """
+    if round(duration * control_rate) < MIN_STEPS:
+        raise ParameterError(
+            "duration",
+            duration,
+            f"the run would have {round(duration * control_rate)} control steps at {control_rate:g} Hz, the metrics "
+            f"need at least {MIN_STEPS}; use a duration of at least {MIN_STEPS / control_rate:g} s",
+        )
 
 
 def run_and_save(
@@ -389,11 +414,16 @@ def run_and_save(
 ) -> tuple[Result, list[Path]]:
     """Run one controller and write its result and figures, never over an earlier run unless ``force``.
 
+    The folder is built beside ``out`` and moved into place when every file is written
+    (:func:`nasmc.common.output.output_folder`): it is complete or absent, also after Ctrl-C,
+    SIGTERM or a full disk, and with ``force`` it holds this run's files only. While it is
+    built, another run on the same ``out`` stops at once with :class:`OutputBusyError`.
+
     Args:
         scenario: The scenario.
         name: The controller's name.
         out: Folder for ``result.npz`` and the figures, or None to write nothing.
-        force: Overwrite files of an earlier run.
+        force: Replace the folder of an earlier run.
         progress: Progress callback.
 
     Returns:
@@ -402,18 +432,20 @@ def run_and_save(
     Raises:
         OutputExistsError: ``out`` holds an earlier run and ``force`` is false (checked before
             the run).
+        OutputError, OutputBusyError: ``out`` cannot be written, or another run writes it.
         SimulationError: The run diverged.
     """
-    targets = {} if out is None else check_run_outputs(scenario, name, out, force)
-    result = run_controller(scenario, name, progress)
-    if not targets:
-        return result, []
-    from ..results import plotting
+    if out is None:
+        return run_controller(scenario, name, progress), []
+    targets = check_run_outputs(scenario, name, out, force)
+    with output_folder(out, force, RUN_FILES.values()) as folder:
+        result = run_controller(scenario, name, progress)
+        from ..results import plotting
 
-    result.save(targets["result"])
-    for key, path in targets.items():
-        if key != "result":
-            plotting.save_figure(plotting.plot(result, key), path)
+        result.save(folder.file(RUN_FILES["result"]))
+        for key in targets:
+            if key != "result":
+                plotting.save_figure(plotting.plot(result, key), folder.file(RUN_FILES[key]))
     return result, list(targets.values())
 
 

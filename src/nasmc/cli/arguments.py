@@ -1,0 +1,109 @@
+"""Checks of the parsed options of every command, before any work, naming the flag typed.
+
+argparse checks the types (``--duration abc``); this module checks the values, by the option's
+name, for every command at once: a duration, a rate or a tolerance is a positive finite number, a
+count is a positive whole number, a seed is a whole number >= 0, an output path is not empty, and
+``--scenario`` of the scenario commands is one of the scenario kinds. The error names the flag
+(``--long-run``), never the name of a function's parameter it is passed to.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+
+from ..errors import ParameterError
+
+#: The kinds ``--scenario`` takes in the commands that run a robot's scenario.
+SCENARIO_KINDS = ("uncertain", "nominal")
+#: The commands whose ``--scenario`` is a scenario kind.
+SCENARIO_COMMANDS = ("run", "compare")
+
+
+def _positive_number(value: object) -> str:
+    number = float(value)  # type: ignore[arg-type]
+    if not math.isfinite(number):
+        return "must be a finite number"
+    return "" if number > 0 else "must be > 0"
+
+
+def _positive_count(value: object) -> str:
+    return "" if int(value) >= 1 else "must be a whole number >= 1"  # type: ignore[call-overload]
+
+
+def _seed(value: object) -> str:
+    return "" if int(value) >= 0 else "a seed is a whole number >= 0 (NumPy's generators take no negative seed)"  # type: ignore[call-overload]
+
+
+def _path(value: object) -> str:
+    text = str(value)
+    if not text.strip():
+        return "is empty; name the file or folder to write"
+    return "contains a NUL character" if "\0" in text else ""
+
+
+#: Option destination -> check returning the problem ("" when the value is fine). None is "not given".
+RULES: dict[str, Callable[[object], str]] = {
+    "duration": _positive_number,
+    "rate": _positive_number,
+    "long_run": _positive_number,
+    "tolerance": _positive_number,
+    "fps": _positive_number,
+    "samples": _positive_count,
+    "repeat": _positive_count,
+    "calls": _positive_count,
+    "batch_size": _positive_count,
+    "seed": _seed,
+    "out": _path,
+    "resume": _path,
+}
+
+
+def check_arguments(args: argparse.Namespace) -> None:
+    """Refuse option values no command can use, naming the flag typed.
+
+    Raises:
+        ParameterError: ``--FLAG=VALUE: what is wrong``.
+    """
+    for dest, rule in RULES.items():
+        value = getattr(args, dest, None)
+        if value is None:
+            continue
+        problem = rule(value)
+        if problem:
+            raise ParameterError(flag(dest), value, problem)
+    kind = getattr(args, "scenario", None)
+    if getattr(args, "command", None) in SCENARIO_COMMANDS and kind is not None and kind not in SCENARIO_KINDS:
+        raise ParameterError("--scenario", kind, f"use one of {', '.join(SCENARIO_KINDS)}")
+
+
+def flag(dest: str) -> str:
+    """The command-line flag of an option's destination (``long_run`` -> ``--long-run``)."""
+    return "--" + dest.replace("_", "-")
+
+
+#: Parameters of the public functions the commands call -> the option that sets them.
+PARAMETER_FLAGS = {"duration": "duration", "control_rate": "rate", "kind": "scenario", "fps": "fps", "seed": "seed"}
+
+
+def as_typed(error: ParameterError, args: argparse.Namespace) -> ParameterError:
+    """The error with the flag the user typed in place of a function's parameter name, if one set it.
+
+    ``duration=0.0002: ...`` from :func:`nasmc.scenarios.scenario` becomes ``--duration=0.0002: ...``
+    when ``--duration`` was given; an error about a value the user did not type is unchanged.
+    """
+    dest = PARAMETER_FLAGS.get(error.argument)
+    if dest is None or getattr(args, dest, None) is None:
+        return error
+    given = getattr(args, dest)
+    if dest not in ("scenario",) and not _same(given, error.value):
+        return error
+    return ParameterError(flag(dest), given, error.problem)
+
+
+def _same(given: object, value: object) -> bool:
+    try:
+        return float(given) == float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return given == value
