@@ -553,8 +553,6 @@ def assert_positive_definite(robot: nasmc.Robot) -> None:
 @pytest.mark.parametrize(
     "edit",
     [
-        # Zero mass with a non-zero inertia: the limit of a light, large body; Pinocchio accepts it.
-        link1_inertia('<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>', mass="0"),
         # A valid tensor with products of inertia, under a rotated inertial origin.
         replace(
             f'<origin xyz="0.6 0 0" rpy="0 0 0"/>\n      {MASS1}\n      {ZERO_INERTIA}',
@@ -587,7 +585,6 @@ def assert_positive_definite(robot: nasmc.Robot) -> None:
         ),
     ],
     ids=[
-        "zero mass, non-zero inertia",
         "rotated valid inertia",
         "thin rod",
         "massless links",
@@ -600,6 +597,16 @@ def assert_positive_definite(robot: nasmc.Robot) -> None:
 )
 def test_unusual_but_valid_urdfs_load(tmp_path: Path, edit: Callable[[], str]):
     robot = load_quietly(edit(), tmp_path)
+    assert robot.ndof == 2
+    assert_positive_definite(robot)
+
+
+def test_zero_mass_with_an_inertia_warns_and_loads(tmp_path: Path):
+    # No rigid body has it and engines disagree on it (issue 10): Pinocchio keeps the inertia, with a warning.
+    path = tmp_path / "arm.urdf"
+    path.write_text(link1_inertia('<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>', mass="0")())
+    with pytest.warns(nasmc.InertiaWarning, match="link 'link1' has zero mass but a non-zero inertia"):
+        robot = nasmc.Robot.from_urdf(path)
     assert robot.ndof == 2
     assert_positive_definite(robot)
 

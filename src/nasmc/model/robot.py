@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 
 from ..common.validation import as_array, finite_number
 from ..errors import ModelError, ParameterError, UnknownNameError
+from .structure import AmbiguousTipError, ArmStructure, arm_structure, mimic_joints, mimic_positions
 from .urdf import check_model, load_urdf_model
 
 #: Names of the ten standard inertial parameters of one body, in
@@ -101,6 +102,12 @@ class Robot:
         )
         self._configuration = np.zeros(model.nq)
         self._base_parameters: dict[tuple[int, int, float], BaseParameters] = {}
+        #: The URDF's structure (chain, tool, end effector), when loaded from a URDF that has one.
+        self.structure: ArmStructure | None = None
+        #: Joints locked at load time, with their positions [rad or m].
+        self.locked_joints: dict[str, float] = {}
+        #: The tool frame (a link name), where a payload is carried, or None.
+        self.tip: str | None = None
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -112,6 +119,7 @@ class Robot:
         gravity: float = 9.81,
         package_dirs: Iterable[str | Path] = (),
         name: str | None = None,
+        tip: str | None = None,
     ) -> Robot:
         """Load an arm from a URDF file.
 
@@ -123,7 +131,11 @@ class Robot:
             gravity: Magnitude of gravity along -z of the base frame [m/s²].
             package_dirs: Extra folders for ``package://`` URIs. The URDF's own folder, its
                 parents and example-robot-data's folder are always searched.
-            name: A short name; defaults to the file name without extension.
+            name: A short name; defaults to the URDF's ``<robot name>``.
+            tip: The tool frame (a link of the URDF), where a payload is carried; default the
+                end of the arm's main chain (:func:`nasmc.model.structure.arm_structure`).
+                A ``<mimic>`` joint is locked with its master (it follows it); a free one is
+                refused, never made an extra degree of freedom.
 
         Returns:
             The robot.
@@ -132,24 +144,34 @@ class Robot:
             URDFError: The file is missing, is not valid XML, is inconsistent (see
                 :func:`nasmc.urdf.check_urdf`), Pinocchio cannot read it, or the mass matrix at
                 q = 0 is singular (checked after locking: a massless joint may be locked).
-            ModelError: The arm has a floating base, an unsupported joint or no degree of freedom.
-            UnknownNameError: A locked joint does not exist.
+            ModelError: The arm has a floating base, an unsupported joint or no degree of freedom;
+                a joint cannot be locked (:class:`MimicJointError` for a free mimic joint).
+            UnknownNameError: A locked joint or the tip does not exist.
         """
         gravity = finite_number("gravity", gravity)
         if gravity < 0:
             raise ParameterError("gravity", gravity, "it is a magnitude along -z; pass a value >= 0")
         model, visual_model, dirs = load_urdf_model(path, package_dirs)
-        if locked_joints:
-            model, visual_model = _lock_joints(model, visual_model, locked_joints)
+        structure = _structure(path, tip)
+        positions = dict(locked_joints) if isinstance(locked_joints, Mapping) else dict.fromkeys(locked_joints, 0.0)
+        mimic = mimic_joints(path)
+        if mimic:
+            positions = mimic_positions(mimic, positions)
+        if positions:
+            model, visual_model = _lock_joints(model, visual_model, positions)
         check_model(model, path)
         model.gravity.linear = np.array([0.0, 0.0, -gravity])
-        return cls(
+        robot = cls(
             model,
             visual_model,
-            name=name if name is not None else Path(path).stem,
+            name=name if name is not None else (model.name or Path(path).stem),
             urdf_path=str(Path(path).resolve()),
             package_dirs=dirs,
         )
+        robot.structure = structure
+        robot.locked_joints = {joint: float(value) for joint, value in positions.items()}
+        robot.tip = structure.tip if structure is not None else None
+        return robot
 
     @classmethod
     def example(cls, name: str) -> Robot:
@@ -201,6 +223,7 @@ class Robot:
             package_dirs=self.package_dirs,
         )
         robot._base_parameters = self._base_parameters  # same kinematics, same base parameters
+        robot.structure, robot.locked_joints, robot.tip = self.structure, self.locked_joints, self.tip
         return robot
 
     # ------------------------------------------------------------------ description
@@ -487,12 +510,24 @@ def _check_physical(theta: NDArray[np.float64], body: str) -> None:
         )
 
 
+def _structure(path: str | Path, tip: str | None) -> ArmStructure | None:
+    """The URDF's structure; None when its tree has several arms and no tip was named."""
+    try:
+        return arm_structure(path, tip)
+    except AmbiguousTipError:
+        return None
+    except ModelError:
+        if tip is not None:
+            raise
+        return None
+
+
 def _lock_joints(
     model: pin.Model,
     visual_model: pin.GeometryModel | None,
-    locked: Iterable[str] | Mapping[str, float],
+    positions: Mapping[str, float],
 ) -> tuple[pin.Model, pin.GeometryModel | None]:
-    positions = dict(locked) if isinstance(locked, Mapping) else {str(name): 0.0 for name in locked}
+    """Pinocchio's reduced model with these joints locked, its errors as NasmcErrors naming the joint."""
     names = [model.names[j] for j in range(1, model.njoints)]
     reference = pin.neutral(model)
     ids = []
@@ -504,9 +539,45 @@ def _lock_joints(
             raise ModelError(f"cannot lock {joint!r} at {value}: only 1-DOF non-continuous joints can be locked")
         reference[model.joints[j].idx_q] = finite_number(f"locked position of {joint}", value)
         ids.append(j)
-    if visual_model is None:
-        return pin.buildReducedModel(model, ids, reference), None
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        reduced, reduced_visual = pin.buildReducedModel(model, visual_model, ids, reference)
+    renamed = _rename_shadowed_links(model)  # a link named like a joint breaks Pinocchio's frame lookups
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if visual_model is None:
+                reduced, reduced_visual = pin.buildReducedModel(model, ids, reference), None
+            else:
+                reduced, reduced_visual = pin.buildReducedModel(model, visual_model, ids, reference)
+    except (ValueError, RuntimeError, IndexError) as error:
+        shown = ", ".join(repr(joint) for joint in positions)
+        detail = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise ModelError(
+            f"Pinocchio could not lock joint(s) {shown}: {detail}; lock fewer joints or check their names and positions"
+        ) from None
+    finally:
+        _restore_names(model, renamed)
+    _restore_names(reduced, renamed)
     return reduced, reduced_visual
+
+
+_SHADOW_SUFFIX = "#link"
+
+
+def _rename_shadowed_links(model: pin.Model) -> list[str]:
+    """Rename body frames that share a name with a joint frame (URDF allows it); return the names."""
+    joints = {frame.name for frame in model.frames if frame.type in (pin.FrameType.JOINT, pin.FrameType.FIXED_JOINT)}
+    renamed = []
+    for index in range(len(model.frames)):
+        frame = model.frames[index]
+        if frame.type == pin.FrameType.BODY and frame.name in joints:
+            renamed.append(frame.name)
+            frame.name += _SHADOW_SUFFIX
+            model.frames[index] = frame
+    return renamed
+
+
+def _restore_names(model: pin.Model, renamed: list[str]) -> None:
+    for index in range(len(model.frames)):
+        frame = model.frames[index]
+        if frame.name.endswith(_SHADOW_SUFFIX) and frame.name[: -len(_SHADOW_SUFFIX)] in renamed:
+            frame.name = frame.name[: -len(_SHADOW_SUFFIX)]
+            model.frames[index] = frame

@@ -56,7 +56,7 @@ _VERSION = re.compile(r"\s*0*1\.[0-9]+")
 
 
 class InertiaWarning(NasmcWarning):
-    """A link's inertia breaks the triangle inequality: no rigid body has it, but the dynamics compute."""
+    """A link inertia no rigid body has (triangle inequality broken, zero mass with inertia); dynamics compute."""
 
 
 class MissingMeshWarning(NasmcWarning):
@@ -230,8 +230,9 @@ def check_urdf(path: str | Path) -> None:
       ``<origin>``, so the check holds about the centre of mass in any frame. Links rigidly
       attached to the fixed base do not enter the dynamics and are not checked.
 
-    A link with zero mass and a non-zero inertia is accepted, as Pinocchio accepts it (it is
-    the limit of a light, large body); massless links without ``<inertial>`` are common.
+    A link with zero mass and a non-zero inertia is accepted, as Pinocchio accepts it, with an
+    :class:`InertiaWarning` (engines treat it differently); massless links without
+    ``<inertial>`` are common. A ``<mimic>`` must name a joint of the file.
 
     Args:
         path: The URDF file.
@@ -323,6 +324,7 @@ class _Document:
             if kind != "fixed":
                 moving.add(child)
         self.tree(root, set(links), parent_of)
+        self.mimics(joints, names)
         for name, link in links.items():
             if self.moves(name, parent_of, moving):
                 self.inertia_is_physical(link, name)
@@ -345,6 +347,17 @@ class _Document:
                 if link in seen:
                     raise self.error(root, f"the joints form a loop through link {link!r}", fix="a URDF must be a tree")
                 seen.add(link)
+
+    def mimics(self, joints: list[ET.Element], names: set[str]) -> None:
+        """Refuse a ``<mimic>`` that names a joint the file does not define."""
+        for joint in joints:
+            mimic = joint.find("mimic")
+            if mimic is not None and mimic.get("joint") not in names:
+                raise self.error(
+                    mimic,
+                    f"joint {joint.get('name')!r} mimics joint {mimic.get('joint')!r}, which is not defined",
+                    fix="correct the <mimic joint=...> name or remove the <mimic>",
+                )
 
     @staticmethod
     def moves(link: str, parent_of: dict[str, str], moving: set[str]) -> bool:
@@ -402,6 +415,9 @@ class _Document:
         if inertia is None:  # refused by inertial() before
             return
         value = {key: float(inertia.get(key, "0")) for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        mass = inertial.find("mass")
+        if mass is not None and float(mass.get("value", "0")) == 0.0 and any(value.values()):
+            self.massless_inertia(inertia, name)
         tensor = np.array(
             [
                 [value["ixx"], value["ixy"], value["ixz"]],
@@ -435,6 +451,18 @@ class _Document:
                 InertiaWarning,
                 stacklevel=2,
             )
+
+    def massless_inertia(self, inertia: ET.Element, name: str) -> None:
+        """Warn about a link with zero mass but a non-zero inertia (engines disagree on it)."""
+        line = self.lines.get(inertia)
+        where = f"{self.path}:{line}" if line is not None else str(self.path)
+        warnings.warn(
+            f"URDF {where}: link {name!r} has zero mass but a non-zero inertia; no rigid body has that, and "
+            "engines differ (Drake substitutes 1 kg, MuJoCo drops the inertia); nasmc keeps the inertia as "
+            "written (Pinocchio does); give the link its mass, or zero its inertia",
+            InertiaWarning,
+            stacklevel=2,
+        )
 
     def geometry(self, element: ET.Element, kind: str, owner: str) -> None:
         where = f"a <{kind}> of {owner}"
