@@ -370,7 +370,7 @@ def _flatten(data: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]
     pairs = []
     for key, value in data.items():
         name = f"{prefix}{key}"
-        if isinstance(value, Mapping) and value and not set(value) <= set(RANGE_KEYS):
+        if isinstance(value, Mapping) and value and not set(value) & {"low", "high", "values"}:
             pairs += _flatten(value, f"{name}.")
         else:
             pairs.append((name, value))
