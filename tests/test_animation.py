@@ -31,6 +31,7 @@ import pytest
 
 import nasmc
 from nasmc import animation, paper
+from nasmc.results.animation import server
 from nasmc.cli import main
 from nasmc.errors import AnimationError, DimensionError, OutputExistsError, RobotNotFoundError
 
@@ -161,9 +162,15 @@ def test_the_arm_in_the_file_follows_the_run_in_real_time(pages):
         row = round(key["time"] / 30 * 10_000)  # frame k shows the run at k / 30 s
         np.testing.assert_allclose(key["value"], two_link_tip(result.q[row]), atol=1e-9)
         np.testing.assert_allclose(ghost_key["value"], two_link_tip(result.q_des[row]), atol=1e-9)
+    # The desired path is a tube: its first ring of vertices is centred on the first desired tip.
     (desired_path,) = [c for c in commands if c["path"] == "/meshcat/paths/desired"]
     points = typed_array(desired_path["object"]["geometries"][0]["data"]["attributes"]["position"]["array"])
-    np.testing.assert_allclose(points.reshape(-1, 3)[0], two_link_tip(result.q_des[0]), atol=1e-6)
+    first_ring = points.reshape(-1, 3)[:8]
+    np.testing.assert_allclose(first_ring.mean(axis=0), two_link_tip(result.q_des[0]), atol=1e-6)
+    (actual_path,) = [c for c in commands if c["path"] == "/meshcat/paths/actual"]
+    points = typed_array(actual_path["object"]["geometries"][0]["data"]["attributes"]["position"]["array"])
+    np.testing.assert_allclose(points.reshape(-1, 3)[0], two_link_tip(result.q[0]), atol=1e-6)
+    assert actual_path["object"]["object"]["renderOrder"] == 1  # the line is drawn over the tube
 
 
 def test_decimate_picks_the_nearest_recorded_row():
@@ -201,14 +208,14 @@ def test_result_animate_delegates_and_reproduce_writes_an_animation(tmp_path):
 def server_spy(monkeypatch):
     """Record the meshcat server process and its addresses each time one starts."""
     started = []
-    original = animation._server_addresses
+    original = server.server_addresses
 
     def spy(process, errors):
         addresses = original(process, errors)
         started.append((process, addresses))
         return addresses
 
-    monkeypatch.setattr(animation, "_server_addresses", spy)
+    monkeypatch.setattr(server, "server_addresses", spy)
     return started
 
 
@@ -230,7 +237,7 @@ def test_the_server_is_gone_once_the_file_is_written(tmp_path, server_spy):
 
 
 def test_a_server_that_does_not_start_is_a_clear_error(tmp_path, monkeypatch):
-    monkeypatch.setattr(animation, "_SERVER_SCRIPT", "raise SystemExit('address already in use')")
+    monkeypatch.setattr(server, "SERVER_SCRIPT", "raise SystemExit('address already in use')")
     with pytest.raises(AnimationError, match=r"server exited with status 1 \(address already in use\)"):
         animation.animate(two_link_run(), tmp_path / "run.html")
     assert not (tmp_path / "run.html").exists()
