@@ -1,0 +1,140 @@
+"""Studies on real Dask clusters: a LocalCluster of 2 workers, and a scheduler and workers started as processes.
+
+The tables must equal the serial one exactly (only the timing columns differ), also when a
+worker is killed in the middle of a study. Runs are short (two-link arm, tenths of a second).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from nasmc.errors import ClusterError
+from nasmc.studies.cluster import Runner, connect
+from nasmc.studies.study import run_study, study
+from nasmc.studies.study_definition import parse_study
+from nasmc.studies.study_worker import TIMING_COLUMNS
+
+pytest.importorskip("distributed")
+
+STUDY = {
+    "robot": "two_link",
+    "duration": 0.4,
+    "control_rate": 4000.0,
+    "controllers": ["adaptive_sliding_mode", "slotine_li"],
+    "sampling": "lhs",
+    "samples": 5,
+    "seed": 11,
+    "batch_size": 1,
+    "factors": {"mass_scale": {"low": 0.7, "high": 1.3}, "vibration_seed": "spawn", "position_noise": [0.0, 1e-4]},
+}
+#: The ``dask`` command of this environment (as a user would start a cluster).
+DASK = str(Path(sys.executable).parent / "dask")
+
+
+def comparable(table: pd.DataFrame) -> pd.DataFrame:
+    return table.drop(columns=list(TIMING_COLUMNS)).reset_index(drop=True)
+
+
+@pytest.fixture(scope="module")
+def serial() -> pd.DataFrame:
+    return study(STUDY, workers=0, progress=None).table
+
+
+@pytest.fixture(scope="module")
+def local() -> Iterator[Runner]:
+    with connect(workers=2) as runner:
+        yield runner
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def start(arguments: list[str], env: dict[str, str] | None = None) -> subprocess.Popen:
+    return subprocess.Popen(
+        arguments, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**os.environ, **(env or {})}
+    )
+
+
+def scheduler_process(port: int) -> subprocess.Popen:
+    return start([DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"])
+
+
+def worker_process(port: int, env: dict[str, str] | None = None) -> subprocess.Popen:
+    arguments = [DASK, "worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1", "--no-nanny", "--no-dashboard"]
+    return start([*arguments, "--host", "127.0.0.1"], env)
+
+
+def stop(*processes: subprocess.Popen) -> None:
+    for process in processes:
+        if process.poll() is None:
+            process.terminate()
+    for process in processes:
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+
+
+def test_local_cluster_gives_the_serial_table(local: Runner, serial: pd.DataFrame) -> None:
+    assert local.address == "local" and local.workers == 2
+    result = study(STUDY, runner=local, progress=None)
+    pd.testing.assert_frame_equal(comparable(result.table), comparable(serial), check_exact=True)
+    # Each worker built the base scenario once for the 10 tasks it shared out.
+    counts = local.client.run(eval("lambda: len(__import__('nasmc.studies.study_worker').studies.study_worker._BASES)"))
+    assert sorted(counts.values()) == [1, 1]
+
+
+def test_a_killed_worker_loses_no_run(tmp_path: Path, serial: pd.DataFrame) -> None:
+    port = free_port()
+    scheduler = scheduler_process(port)
+    workers = [worker_process(port), worker_process(port)]
+    try:
+        with connect(workers=2, scheduler=f"tcp://127.0.0.1:{port}") as runner:
+            assert runner.workers == 2
+            killed: list[int] = []
+
+            def kill_one(runs: int, failed: int) -> None:
+                if not killed:  # after the first finished batch, one worker dies mid-study
+                    workers[0].send_signal(signal.SIGKILL)
+                    killed.append(workers[0].pid)
+
+            chosen = parse_study(STUDY)
+            from nasmc.studies.storage import StudyFolder
+
+            folder = StudyFolder.open(tmp_path / "killed", chosen)
+            result = run_study(chosen, runner, folder, progress=kill_one)
+        assert killed and workers[0].wait(timeout=10) == -signal.SIGKILL
+        assert len(result.table) == 10
+        pd.testing.assert_frame_equal(comparable(result.table), comparable(serial), check_exact=True)
+        on_disk = pd.read_parquet(tmp_path / "killed" / "results.parquet")
+        pd.testing.assert_frame_equal(comparable(on_disk), comparable(serial), check_exact=True)
+    finally:
+        stop(*workers, scheduler)
+
+
+def test_a_worker_without_nasmc_is_a_clear_error(tmp_path: Path) -> None:
+    fake = tmp_path / "site" / "nasmc"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text("raise ImportError('nasmc is broken in this environment')\n")
+    port = free_port()
+    scheduler = scheduler_process(port)
+    worker = worker_process(port, {"PYTHONPATH": str(tmp_path / "site")})
+    try:
+        with pytest.raises(ClusterError, match="cannot import nasmc") as caught:
+            with connect(scheduler=f"tcp://127.0.0.1:{port}"):
+                pass
+        assert f"127.0.0.1:{port}" in str(caught.value) and "nothing ran" in str(caught.value)
+    finally:
+        stop(worker, scheduler)
