@@ -19,7 +19,7 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=paper.DURATION, help="simulated time [s]")
     parser.add_argument("--repeat", type=int, default=5, help="runs; the median is reported")
     args = parser.parse_args()
-    paper.run(duration=0.1)  # warm-up: loads the compiled kernels
+    paper.run(duration=0.1)  # warm-up
     walls, per_call = [], []
     for _ in range(args.repeat):
         start = time.perf_counter()

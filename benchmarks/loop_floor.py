@@ -3,8 +3,9 @@
     python benchmarks/loop_floor.py
 
 `nasmc.simulate` also logs every row, times every controller call and checks for divergence. This
-strips all of that away, to show what the Python loop around the six Pinocchio calls and the
-compiled kernels costs by itself (µs per step; 10 µs is 10× real time at 10 kHz).
+strips all of that away, to show what a Python loop around the compiled controller step and the
+compiled RK4 step costs by itself (µs per step; 10 µs is 10× real time at 10 kHz). `nasmc.simulate`
+itself runs nasmc's laws in the compiled core's loop, which has no Python per step at all.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import time
 
 import numpy as np
 
-from nasmc import kernels, paper
+from nasmc import compiled, paper
 from nasmc.simulator import _rk4
 
 STEPS = 20_000
@@ -46,10 +47,9 @@ def loop(log: bool) -> float:
 
 
 def main() -> None:
-    kernels.warm_up()
     logged = statistics.median(loop(True) for _ in range(5))
     bare = statistics.median(loop(False) for _ in range(5))
-    path = "numba kernels" if kernels.enabled() else "plain NumPy"
+    path = "compiled core" if compiled.enabled() else "plain NumPy"
     print(f"{path}: {logged:.2f} µs per step with logging, {bare:.2f} µs per step bare (medians of 5)")
 
 

@@ -197,7 +197,7 @@ NB_MODULE(_core, m) {
             const Vector* sliding = c.sliding_variable();
             if (sliding != nullptr && !eta.is_none()) std::copy_n(sliding->data(), n, nb::cast<Out1>(eta).data());
           },
-          "q"_a, "dq"_a, "q_d"_a, "dq_d"_a, "ddq_d"_a, "period"_a, "tau"_a, "eta"_a, "theta"_a,
+          "q"_a, "dq"_a, "q_d"_a, "dq_d"_a, "ddq_d"_a, "period"_a, "tau"_a, "eta"_a.none(), "theta"_a.none(),
           "A step whose estimate is read from and written back to theta (in place), η into eta, τ into tau.")
       .def("reset", &nasmc::Controller::reset)
       .def_prop_rw(
@@ -291,6 +291,10 @@ NB_MODULE(_core, m) {
             self->period = period;
             self->bound = bound;
           },
+          "controller"_a, "arms"_a, "change_steps"_a, "q_des"_a, "dq_des"_a, "ddq_des"_a, "applied"_a,
+          "torque_limit"_a.none(), "position_noise"_a.none(), "velocity_noise"_a.none(), "resolution"_a.none(),
+          "delay"_a, "q_log"_a, "dq_log"_a, "tau_log"_a, "eta_log"_a.none(), "theta_log"_a.none(),
+          "call_seconds"_a.none(), "saturated"_a.none(), "steps"_a, "substeps"_a, "period"_a, "bound"_a,
           nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>())
       .def_prop_ro("plant_index", [](const Run& r) { return r.plant_index; },
                    "Index of the plant in use (0 the first, i after the i-th change).")

@@ -17,7 +17,7 @@ from types import ModuleType
 MOVED_MODULES: dict[str, str] = {
     "validation": "common.validation",
     "output": "common.output",
-    "kernels": "compiled.kernels",
+    "kernels": "compiled",
     "robot": "model.robot",
     "urdf": "model.urdf",
     "catalog": "model.catalog",

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-import pinocchio as pin
 from numpy.typing import NDArray
 
-from ..compiled import kernels
+from .. import compiled
+from ..compiled.laws import compiled_law
 from ..errors import DimensionError, NonFiniteError, ParameterError
 from ..model.robot import Robot
 from .base import Controller, gain_vector, sliding_rate, sliding_terms
@@ -89,17 +89,9 @@ class AdaptiveSlidingMode(Controller):
         self.lower, self.upper = _bounds(parameter_bounds, count, self.theta0)
         self._theta_hat = self.theta0.copy()
         self._eta = np.zeros(n)
-        # Buffers and constants of the compiled step (nasmc.kernels).
-        self._first_velocity, self._second_velocity = np.zeros(n), np.zeros(n)
-        self._ddq_r, self._tau = np.zeros(n), np.zeros(n)
         self._adapted_columns = np.arange(count) if self._columns is None else np.asarray(self._columns)
-        self._switch_code = kernels.SWITCH_CODES[switching]
-        # Rows T·Λ, θ̂(0), lower and upper bounds, packed for the kernel (one argument, not four).
-        self._period = np.nan
-        self._adaptation = np.zeros((4, count))
-        self._model, self._data = robot.model, robot.model.createData()
-        self._configuration = robot.configuration_function()
-        self._continuous = robot.has_continuous_joints
+        self._tau = np.zeros(n)
+        self._core: object | None = None  # the compiled law of step(), built at its first call
 
     def _initial_estimate(self, theta0: npt.ArrayLike | None, count: int) -> NDArray[np.float64]:
         if theta0 is None:
@@ -118,7 +110,6 @@ class AdaptiveSlidingMode(Controller):
         """Return θ̂ to θ̂(0) and η to zero."""
         self._theta_hat[:] = self.theta0
         self._eta[:] = 0.0
-        self._period = np.nan  # repack T·Λ, θ̂(0) and the bounds at the next step
 
     @property
     def estimate(self) -> NDArray[np.float64]:
@@ -164,13 +155,14 @@ class AdaptiveSlidingMode(Controller):
     ) -> NDArray[np.float64]:
         """τ of Eq. 13 for this period, then the Euler step of θ̂̇ = Λ Yᵀ η.
 
-        Uses the compiled kernels of :mod:`nasmc.kernels` when they are enabled, else
-        :meth:`step_plain`; both compute the same numbers.
+        Uses the compiled core (:mod:`nasmc.compiled`) when it is enabled, else
+        :meth:`step_plain`; both compute the same numbers. The compiled law reads the gains at the
+        first call; θ̂ and η stay in this object's arrays.
         """
-        if kernels.enabled():
+        if compiled.enabled():
             try:
                 return self._step_compiled(q, dq, q_d, dq_d, ddq_d, period)
-            except kernels.ARGUMENT_ERRORS:
+            except TypeError:
                 pass  # inputs that are not float64 arrays: the plain path converts them
         return self.step_plain(q, dq, q_d, dq_d, ddq_d, period)
 
@@ -183,32 +175,20 @@ class AdaptiveSlidingMode(Controller):
         ddq_d: NDArray[np.float64],
         period: float,
     ) -> NDArray[np.float64]:
-        eta = self._eta
-        kernels.sliding_prepare(
-            q, dq, q_d, dq_d, ddq_d, self.sigma, self._first_velocity, self._second_velocity, self._ddq_r, eta
-        )
-        model, data = self._model, self._data
-        configuration = self._configuration(q) if self._continuous else q
-        first = pin.computeJointTorqueRegressor(model, data, configuration, self._first_velocity, self._ddq_r)
-        second = pin.computeJointTorqueRegressor(model, data, configuration, self._second_velocity, self._ddq_r)
-        if period != self._period:
-            self._period = period
-            self._adaptation = np.vstack([period * self.Lambda, self.theta0, self.lower, self.upper])
-        kernels.sliding_finish(
-            first,
-            second,
-            self._adapted_columns,
-            self._theta_hat,
-            self._adaptation,
-            self.K1,
-            self.K2,
-            period * self.leakage,
-            eta,
-            self._switch_code,
-            self.boundary or 1.0,
-            self._tau,
-        )
+        if self._core is None:
+            self._core = compiled_law(self)
+        self._core.step_state(q, dq, q_d, dq_d, ddq_d, float(period), self._tau, self._eta, self._theta_hat)  # type: ignore[attr-defined]
         return self._tau
+
+    @property
+    def adapted_columns(self) -> NDArray[np.int64]:
+        """Columns of the full regressor Y that are adapted: all, or the base parameters' columns."""
+        return self._adapted_columns
+
+    def __getstate__(self) -> dict[str, object]:
+        state = self.__dict__.copy()
+        state["_core"] = None  # the compiled law is rebuilt where the controller is unpickled
+        return state
 
     def step_plain(
         self,

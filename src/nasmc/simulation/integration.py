@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ..compiled import kernels
+from .. import compiled
+from ..compiled.laws import compiled_arm
 from ..model.robot import Robot
 
 
@@ -19,9 +18,9 @@ def rk4_step(robot: Robot, h: float) -> Callable[..., float]:
 
     The returned function takes (q, dq, u, q_out, dq_out), writes the new state into q_out and
     dq_out, and returns max |dq_out|, or nan when the new state is not finite.
-    It uses the compiled kernels of :mod:`nasmc.kernels` when enabled.
+    It is one call of the compiled core when that is enabled (:mod:`nasmc.compiled`).
     """
-    if kernels.enabled():
+    if compiled.enabled():
         return rk4_compiled(robot, h)
     return rk4_plain(robot, h)
 
@@ -55,33 +54,16 @@ def rk4_plain(robot: Robot, h: float) -> Callable[..., float]:
 
 
 def rk4_compiled(robot: Robot, h: float) -> Callable[..., float]:
-    """The RK4 step with its vector arithmetic in compiled kernels."""
-    model, data = robot.model, robot.data
-    aba, stage, finish = pin.aba, kernels.rk4_stage, kernels.rk4_finish
-    half = 0.5 * h
-    q2, v2, q3, v3, q4, v4 = (np.zeros(robot.ndof) for _ in range(6))
-    if robot.has_continuous_joints:
-        config = robot.configuration_function()
+    """The RK4 step in the compiled core: the four ABA calls and the stages in one call."""
+    step = compiled_arm(robot).rk4
 
-        def evaluate(q: NDArray[np.float64], dq: NDArray[np.float64], u: NDArray[np.float64]) -> Any:
-            return aba(model, data, config(q), dq, u)
-    else:
-        evaluate = functools.partial(aba, model, data)  # q is the configuration: no Python frame
-
-    def step(
+    def rk4(
         q: NDArray[np.float64],
         dq: NDArray[np.float64],
         u: NDArray[np.float64],
         q_out: NDArray[np.float64],
         dq_out: NDArray[np.float64],
     ) -> float:
-        a1 = evaluate(q, dq, u)
-        stage(q, dq, dq, a1, half, q2, v2)
-        a2 = evaluate(q2, v2, u)
-        stage(q, dq, v2, a2, half, q3, v3)
-        a3 = evaluate(q3, v3, u)
-        stage(q, dq, v3, a3, h, q4, v4)
-        a4 = evaluate(q4, v4, u)
-        return finish(q, dq, v2, v3, v4, a1, a2, a3, a4, h, q_out, dq_out)
+        return step(q, dq, u, h, q_out, dq_out)
 
-    return step
+    return rk4

@@ -17,7 +17,6 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from ..common.validation import as_array, positive_number
-from ..compiled import kernels
 from ..control.base import Controller
 from ..errors import ParameterError
 from ..model.robot import Robot
@@ -25,6 +24,7 @@ from ..results.result import Result
 from ..signals.disturbances import Disturbance
 from ..signals.references import Reference
 from ..signals.sensing import Sensor
+from .compiled_loop import run_compiled
 from .divergence import divergence_error
 from .inputs import (
     JointLimitWarning,
@@ -160,7 +160,6 @@ def simulate(
         sensor=sensor,
         velocity_bound=velocity_bound,
     )
-    kernels.warm_up()  # compilation is not part of the controller's time
     controller.reset()
     logs = allocate_logs(plan, q0, dq0)
     check_start(robot, logs.q[0], strict)
@@ -246,7 +245,13 @@ def allocate_logs(plan: RunPlan, q0: npt.ArrayLike | None, dq0: npt.ArrayLike | 
 
 
 def run_loop(plan: RunPlan, logs: RunLogs, progress: Callable[[float], None] | None = None) -> None:
-    """Step the controller every period and integrate the plant over it (zero-order hold)."""
+    """Step the controller every period and integrate the plant over it (zero-order hold).
+
+    nasmc's own control laws run in the compiled core's loop (:func:`run_compiled`) when it is
+    enabled; any other controller, or ``NASMC_PURE_PYTHON=1``, runs this Python loop, the reference.
+    """
+    if run_compiled(plan, logs, progress):
+        return
     controller, steps, substeps, period = plan.controller, plan.steps, plan.substeps, plan.period
     q_des, dq_des, ddq_des, applied, limit = plan.q_des, plan.dq_des, plan.ddq_des, plan.applied, plan.limit
     q_log, dq_log, tau_log, eta_log, theta_log = logs.q, logs.dq, logs.tau, logs.eta, logs.theta_hat

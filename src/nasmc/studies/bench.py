@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ..compiled import kernels
+from .. import compiled as compiled_core
 from ..errors import NasmcError, ParameterError
 from ..model.catalog import load_example
 from ..model.robot import Robot
@@ -64,7 +64,7 @@ def controller_us_per_call(controller: Any, robot: Robot, calls: int = 20_000, s
         tuple(np.ascontiguousarray(v) for v in (*robot.random_state(rng), *robot.random_state(rng))) for _ in range(64)
     ]
     step = controller.step
-    for q, dq, _, q_d, dq_d, ddq_d in states * 20:  # warm-up (and numba compilation)
+    for q, dq, _, q_d, dq_d, ddq_d in states * 20:  # warm-up
         step(q, dq, q_d, dq_d, ddq_d, 1e-4)
     batch = 1000
     medians = []
@@ -98,7 +98,7 @@ def describe_machine() -> str:
                 break
     except OSError:
         pass
-    compiled = "numba kernels" if kernels.enabled() else "plain NumPy (no numba)"
+    compiled = "compiled C++ core" if compiled_core.enabled() else "reference NumPy path (no compiled core)"
     return (
         f"{model}, {os.cpu_count()} cores; Python {platform.python_version()}, NumPy {np.__version__}, "
         f"Pinocchio {pinocchio.__version__}, {compiled}"

@@ -1,0 +1,63 @@
+"""nasmc's control laws and robots as objects of the compiled core.
+
+Layer 0 cannot import the control laws, so :func:`compiled_law` reads a controller by its
+``name`` and the attributes each of the five laws of :mod:`nasmc.control` has; callers decide
+which controllers qualify (:mod:`nasmc.simulation.compiled_loop` takes exactly those five classes).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import SWITCH_CODES, core
+
+#: The ``name`` of each law the core implements.
+COMPILED_LAWS = ("pd_gravity", "computed_torque", "sliding_mode", "slotine_li", "adaptive_sliding_mode")
+
+
+def compiled_arm(robot: Any) -> Any:
+    """The core's copy of a robot's Pinocchio model, sent as Pinocchio's own text serialisation."""
+    return core().Arm(robot.model.saveToString().encode())
+
+
+def compiled_law(controller: Any) -> Any:
+    """The core's version of a controller of nasmc (by its ``name``), with its current gains and θ̂.
+
+    Raises:
+        ValueError: The controller's name is not one of :data:`COMPILED_LAWS`.
+    """
+    extension, name = core(), controller.name
+    if name not in COMPILED_LAWS:
+        raise ValueError(f"the compiled core has no law {name!r}")
+    arm = compiled_arm(controller.robot)
+    if name in ("pd_gravity", "computed_torque"):
+        build = extension.pd_gravity if name == "pd_gravity" else extension.computed_torque
+        return build(arm, _vector(controller.Kp), _vector(controller.Kd))
+    switching = SWITCH_CODES[getattr(controller, "switching", "sign")]
+    boundary = float(getattr(controller, "boundary", None) or 1.0)
+    if name == "sliding_mode":
+        gains = (_vector(controller.K1), _vector(controller.K2), _vector(controller.sigma))
+        return extension.sliding_mode(arm, *gains, switching, boundary)
+    law = extension.adaptive_sliding_mode(
+        arm,
+        _vector(controller.K1),
+        _vector(controller.K2),
+        _vector(controller.sigma),
+        _vector(controller.Lambda),
+        _vector(controller.theta0),
+        _vector(controller.lower),
+        _vector(controller.upper),
+        float(controller.leakage),
+        [int(c) for c in controller.adapted_columns],
+        switching,
+        boundary,
+    )
+    law.estimate = _vector(controller.estimate)
+    return law
+
+
+def _vector(value: Any) -> NDArray[np.float64]:
+    return np.ascontiguousarray(value, dtype=np.float64).reshape(-1)
