@@ -133,6 +133,245 @@ def format_summary(result: Any) -> str:
     return "\n".join(lines)
 
 
+def _figure_target(args: argparse.Namespace, default: str) -> Any:
+    """The figure path of an analysis command, refused before anything runs if it exists."""
+    from pathlib import Path
+
+    from ..common.output import check_writable
+
+    target = Path(args.figure or default)
+    check_writable([target], args.force)
+    return target
+
+
+def _save(figure: Any, target: Any) -> str:
+    from ..results.plotting import save_figure
+
+    return str(save_figure(figure, target))
+
+
+def _finish(report: dict[str, Any], args: argparse.Namespace, lines: list[str]) -> int:
+    if args.json:
+        print(json.dumps({key: value for key, value in report.items() if key != "values"}))
+    else:
+        print("\n".join(lines))
+    return 0
+
+
+def _add_monte_carlo(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--samples", type=int, default=64, help="runs (default 64)")
+    parser.add_argument("--mass-spread", type=float, default=0.3, help="plant mass error ± fraction (default 0.3)")
+    parser.add_argument("--duration", type=float, default=None, help="simulated time [s] (default the paper's 20)")
+    parser.add_argument("--seed", type=int, default=0, help="study seed (default 0)")
+    parser.add_argument("--out", default="paper_monte_carlo", help="study folder (default paper_monte_carlo)")
+    parser.add_argument("--figure", default=None, help="box-plot PNG (default OUT/monte_carlo.png)")
+    parser.add_argument("--force", action="store_true", help="start afresh in OUT and overwrite the figure")
+    add_cluster_arguments(parser)
+
+
+def _run_monte_carlo(args: argparse.Namespace) -> int:
+    from ..studies import analyses
+
+    target = _figure_target(args, f"{args.out}/monte_carlo.png")
+    report = analyses.paper_monte_carlo(
+        args.samples,
+        mass_spread=args.mass_spread,
+        duration=args.duration,
+        seed=args.seed,
+        out=args.out,
+        force=args.force,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=None if args.json else "auto",
+    )
+    report["figure"] = _save(analyses.plot_paper_monte_carlo(report), target)
+    lines = [
+        f"The paper's study over {report['runs']} plants (mass ±{100 * args.mass_spread:g} %, vibration seeds), "
+        f"{report['diverged']} diverged; {report['seconds']:.1f} s on {report['workers']} worker(s)",
+        f"{'index':16s} {'joint':8s} {'paper':>8s} {'nominal':>8s} {'median':>8s} {'p05':>8s} {'p95':>8s} {'max':>8s}",
+    ]
+    for key in analyses.TABLE_2_KEYS:
+        for i, joint in enumerate(report["joints"]):
+            q = report["indices"][key][joint]
+            lines.append(
+                f"{key:16s} {joint:8s} {report['paper'][key][i]:8.4f} {report['single_run'][key][i]:8.4f} "
+                f"{q.get('median', float('nan')):8.4f} {q.get('p05', float('nan')):8.4f} "
+                f"{q.get('p95', float('nan')):8.4f} {q.get('max', float('nan')):8.4f}"
+            )
+    lines.append(f"figure: {report['figure']}")
+    return _finish(report, args, lines)
+
+
+def _add_min_rate(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--robot", required=True, help="an example name or a URDF path")
+    parser.add_argument("--controller", default="adaptive_sliding_mode", help="the controller (default the paper's)")
+    parser.add_argument("--plants", type=int, default=8, help="sampled plants per probed rate (default 8)")
+    parser.add_argument("--duration", type=float, default=2.0, help="simulated time per run [s] (default 2)")
+    parser.add_argument("--low", type=float, default=None, help="lowest rate to probe [Hz] (default design / 64)")
+    parser.add_argument("--high", type=float, default=None, help="highest rate [Hz] (default the design rate)")
+    parser.add_argument("--tolerance", type=float, default=0.05, help="relative bracket width to stop at (0.05)")
+    parser.add_argument("--gains", default=None, help="a gains.json (from nasmc tune) instead of the scenario's gains")
+    parser.add_argument("--figure", default=None, help="PNG of the probes (default min_rate_ROBOT.png)")
+    parser.add_argument("--force", action="store_true", help="overwrite the figure")
+    add_cluster_arguments(parser)
+
+
+def _run_min_rate(args: argparse.Namespace) -> int:
+    from ..studies import analyses
+    from ..studies.tuning import load_gains
+
+    target = _figure_target(args, f"min_rate_{args.robot.replace('/', '_')}.png")
+    gains = None
+    if args.gains:
+        loaded = load_gains(args.gains)
+        if loaded["controller"] != args.controller:
+            raise StudyError("--gains", f"the file holds gains of {loaded['controller']}, not {args.controller}")
+        gains = loaded["gains"]
+    report = analyses.min_rate(
+        args.robot,
+        args.controller,
+        plants=args.plants,
+        duration=args.duration,
+        low=args.low,
+        high=args.high,
+        tolerance=args.tolerance,
+        gains=gains,
+        workers=args.workers,
+        scheduler=args.scheduler,
+    )
+    report["figure"] = _save(analyses.plot_min_rate(report), target)
+    found = report["min_rate_hz"]
+    lines = [
+        f"{args.controller} on {args.robot}: lowest stable control rate "
+        + (f"{found:.4g} Hz (unstable at {report['unstable_below_hz']:.4g} Hz)" if found else "not found")
+        if report["unstable_below_hz"] or not found
+        else f"{args.controller} on {args.robot}: stable down to {found:.4g} Hz (the lowest probed)",
+        f"  gains: {report['gains_note']}" + (f" (from {args.gains})" if args.gains else ""),
+        f"  stable: no divergence and max |Δq| ≤ {report['stable_error_deg']:g}° on all {args.plants} plants "
+        "(mass ±30 %, vibration seeds)",
+        "  probes: " + ", ".join(f"{p['rate_hz']:.4g} Hz {'ok' if p['stable'] else 'no'}" for p in report["probes"]),
+        f"figure: {report['figure']}",
+    ]
+    return _finish(report, args, lines)
+
+
+def _triple(text: str | None, flag: str) -> Any:
+    if text is None:
+        return None
+    try:
+        low, high, count = text.split(":")
+        return float(low), float(high), int(count)
+    except ValueError:
+        raise StudyError(flag, f"{text!r}: give LOW:HIGH:COUNT, e.g. 0.5:1.5:5") from None
+
+
+def _add_robustness_map(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--robot", required=True, help="an example name or a URDF path")
+    parser.add_argument("--controllers", default=None, help="comma-separated (default every controller)")
+    parser.add_argument("--mass", default="0.5:1.5:5", help="mass scale grid LOW:HIGH:COUNT (default 0.5:1.5:5)")
+    parser.add_argument(
+        "--payload", default=None, help="payload grid LOW:HIGH:COUNT [kg] (default 0 to 2× the scenario's)"
+    )
+    parser.add_argument("--seeds", type=int, default=2, help="vibration seeds per cell (default 2)")
+    parser.add_argument("--duration", type=float, default=None, help="simulated time per run [s]")
+    parser.add_argument("--rate", type=float, default=None, help="control rate [Hz]")
+    parser.add_argument("--out", default=None, help="study folder (default robustness_map_ROBOT)")
+    parser.add_argument("--figure", default=None, help="heat-map PNG (default OUT/robustness_map.png)")
+    parser.add_argument("--force", action="store_true", help="start afresh in OUT and overwrite the figure")
+    add_cluster_arguments(parser)
+
+
+def _run_robustness_map(args: argparse.Namespace) -> int:
+    from ..studies import analyses
+
+    out = args.out or f"robustness_map_{args.robot.replace('/', '_')}"
+    target = _figure_target(args, f"{out}/robustness_map.png")
+    controllers = [name.strip() for name in args.controllers.split(",")] if args.controllers else None
+    report = analyses.robustness_map(
+        args.robot,
+        controllers,
+        mass=_triple(args.mass, "--mass"),
+        payload=_triple(args.payload, "--payload"),
+        seeds=args.seeds,
+        duration=args.duration,
+        control_rate=args.rate,
+        out=out,
+        force=args.force,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=None if args.json else "auto",
+    )
+    report["figure"] = _save(analyses.plot_robustness_map(report), target)
+    lines = [f"Worst max |Δq| [deg] on {args.robot} ({report['runs']} runs); rows: mass scale, columns: payload [kg]"]
+    header = f"{'':8s}" + "".join(f"{p:>9.3g}" for p in report["payload_kg"])
+    for name in report["controllers"]:
+        lines += [f"  {name}", "  " + header]
+        for m, row in zip(report["mass_scale"], report["worst_err_deg"][name], strict=True):
+            cells = "".join(f"{'diverged' if v is None else f'{v:.3g}':>9s}" for v in row)
+            lines.append(f"  {m:8.3g}{cells}")
+    lines.append(f"figure: {report['figure']}")
+    return _finish(report, args, lines)
+
+
+def _add_tune(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--robot", required=True, help="an example name or a URDF path")
+    parser.add_argument("--controller", default="adaptive_sliding_mode", help="the controller to tune")
+    parser.add_argument("--trials", type=int, default=30, help="Optuna trials (default 30; the first: derived gains)")
+    parser.add_argument("--plants", type=int, default=8, help="sampled plants per trial (default 8)")
+    parser.add_argument("--held-out", type=int, default=16, help="held-out plants of the final report (default 16)")
+    parser.add_argument("--duration", type=float, default=None, help="simulated time per run [s]")
+    parser.add_argument("--rate", type=float, default=None, help="control rate [Hz]")
+    parser.add_argument("--tv-weight", type=float, default=1e-4, help="w of the cost, deg per N·m/s (1e-4)")
+    parser.add_argument("--span", type=float, default=10.0, help="each gain factor in [1/span, span] (default 10)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sampler and the plants (default 0)")
+    parser.add_argument("--out", default="gains.json", help="the gains file to write (default gains.json)")
+    parser.add_argument("--force", action="store_true", help="overwrite the gains file")
+    add_cluster_arguments(parser)
+
+
+def _run_tune(args: argparse.Namespace) -> int:
+    from ..studies.tuning import tune
+
+    report = tune(
+        args.robot,
+        args.controller,
+        trials=args.trials,
+        plants=args.plants,
+        held_out=args.held_out,
+        duration=args.duration,
+        control_rate=args.rate,
+        tv_weight=args.tv_weight,
+        span=args.span,
+        seed=args.seed,
+        out=args.out,
+        force=args.force,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=None if args.json else "auto",
+    )
+    lines = [
+        f"Tuned {args.controller} on {args.robot}: {report['trials']} trials, {report['feasible_trials']} feasible",
+        f"  cost: {report['cost']}",
+        f"  tuning plants: derived {report['derived_tuning_cost']:.4g}, tuned "
+        + ("none feasible" if report["tuning_cost"] is None else f"{report['tuning_cost']:.4g}"),
+        "  gain factors: "
+        + ("—" if report["scales"] is None else ", ".join(f"{k} × {v:.3g}" for k, v in report["scales"].items())),
+        f"  held-out plants ({report['held_out_plants']}):",
+        f"    {'':8s} {'cost':>10s} {'p95 max|Δq| [deg]':>18s} {'mean TV(τ) [N·m/s]':>19s} {'sat.':>6s} {'div.':>4s}",
+    ]
+    for name, measured in report["held_out"].items():
+        if measured["diverged"]:
+            lines.append(f"    {name:8s} {measured['diverged']} of {measured['plants']} diverged")
+            continue
+        lines.append(
+            f"    {name:8s} {measured['cost']:10.4g} {measured['p95_err_max_deg']:18.4g} "
+            f"{measured['mean_tv_nm_per_s']:19.4g} {100 * (measured['max_saturation'] or 0):5.2f}% "
+            f"{measured['diverged']:4d}"
+        )
+    lines.append(f"gains file: {report['file']}" if report["file"] else "no gains file written (nothing feasible)")
+    return _finish(report, args, lines)
+
+
 def register(commands: argparse._SubParsersAction) -> None:
     """Add this module's commands to ``nasmc``."""
     add_command(
@@ -141,4 +380,32 @@ def register(commands: argparse._SubParsersAction) -> None:
         "run a study (factors over a scenario, grid or sampled) on Dask; one table row per run",
         _add_sweep,
         _run_sweep,
+    )
+    add_command(
+        commands,
+        "monte-carlo",
+        "the paper's study over vibration seeds and ±30 % mass: Table 2's spread beside the paper's run",
+        _add_monte_carlo,
+        _run_monte_carlo,
+    )
+    add_command(
+        commands,
+        "min-rate",
+        "the lowest control rate at which a controller with fixed gains stays stable (bisection)",
+        _add_min_rate,
+        _run_min_rate,
+    )
+    add_command(
+        commands,
+        "robustness-map",
+        "worst tracking error over mass error × payload, per controller (heat map)",
+        _add_robustness_map,
+        _run_robustness_map,
+    )
+    add_command(
+        commands,
+        "tune",
+        "tune a controller's gains for robustness with Optuna on Dask; writes gains.json",
+        _add_tune,
+        _run_tune,
     )
