@@ -6,25 +6,24 @@ A :class:`Result` holds data only; its views (figures, animation) read it and ne
 from __future__ import annotations
 
 import json
-import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..common.output import atomic_write
-from ..errors import ResultFileError
+from ..common.output import atomic_write, check_file_target, claim, output_path
+from .result_file import ARRAYS as _ARRAYS
+from .result_file import OPTIONAL_ARRAYS as _OPTIONAL_ARRAYS
+from .result_file import check_result_fields, read_result_file
 
 if TYPE_CHECKING:
     from .metrics import Metrics
 
 #: Version of the saved-file layout; :meth:`Result.load` refuses other versions.
 FORMAT_VERSION = 1
-
-_ARRAYS = ("t", "q", "dq", "q_des", "dq_des", "ddq_des", "tau", "disturbance")
-_OPTIONAL_ARRAYS = ("eta", "theta_hat")
 
 
 @dataclass
@@ -110,73 +109,67 @@ class Result:
         return animate(self, path, **options)
 
     # ------------------------------------------------------------------ files
-    def save(self, path: str | Path) -> Path:
-        """Save to a compressed ``.npz`` file, atomically (a temporary name, then renamed).
+    def save(self, path: str | Path, *, overwrite: bool = False) -> Path:
+        """Save to a compressed ``.npz`` file, atomically (a temporary name, then moved into place).
+
+        Args:
+            path: The file (``.npz`` is appended when missing).
+            overwrite: Replace an existing file; by default an existing file is refused, also one
+                that another process creates while this one writes.
 
         Returns:
             The path written.
+
+        Raises:
+            OutputExistsError: The file exists and ``overwrite`` is false.
+            OutputError: It cannot be written (a folder there, a read-only or full disk, ...).
+            ResultFileError: The result's own arrays disagree (it could not be loaded again).
         """
-        path = Path(path)
+        path = output_path(path, "path")
         if path.suffix != ".npz":
             path = path.with_suffix(".npz")
+        self._check_shapes("the result to save")
         arrays = {name: getattr(self, name) for name in _ARRAYS}
         for name in _OPTIONAL_ARRAYS:
             if getattr(self, name) is not None:
                 arrays[name] = getattr(self, name)
         meta = dict(self.meta, format_version=FORMAT_VERSION)
         arrays["meta"] = np.array(json.dumps(meta))
-        atomic_write(path, lambda handle: np.savez_compressed(handle, **arrays))
+        _write(path, overwrite, lambda handle: np.savez_compressed(handle, **arrays))
         return path
 
     @classmethod
     def load(cls, path: str | Path) -> Result:
-        """Load a result saved by :meth:`save`.
+        """Load a result saved by :meth:`save`, checking every field (:mod:`nasmc.results.result_file`).
 
         Raises:
-            ResultFileError: The file is missing, not a result, corrupt, or of another format version.
+            ResultFileError: The file is missing, not a result, corrupt, of another format
+                version, or a field is malformed (the message names it).
         """
-        path = Path(path)
-        if not path.is_file():
-            raise ResultFileError(f"{path}: no such result file; pass the .npz written by a run")
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                if "meta" not in data.files:
-                    raise ResultFileError(f"{path}: not a nasmc result (no metadata); pass the .npz written by a run")
-                meta = json.loads(str(data["meta"]))
-                version = meta.get("format_version")
-                if version != FORMAT_VERSION:
-                    raise ResultFileError(
-                        f"{path}: result format version {version}, this nasmc reads version {FORMAT_VERSION}; "
-                        "re-run the simulation with this version"
-                    )
-                missing = [name for name in _ARRAYS if name not in data.files]
-                if missing:
-                    raise ResultFileError(f"{path}: not a complete nasmc result (missing {', '.join(missing)})")
-                arrays = {name: np.array(data[name], dtype=float) for name in _ARRAYS}
-                optional = {
-                    name: np.array(data[name], dtype=float) if name in data.files else None for name in _OPTIONAL_ARRAYS
-                }
-        except ResultFileError:
-            raise
-        except (OSError, ValueError, KeyError, zipfile.BadZipFile, json.JSONDecodeError, EOFError) as error:
-            raise ResultFileError(f"{path}: corrupt or not a nasmc result ({type(error).__name__}: {error})") from None
-        result = cls(**arrays, **optional, meta=meta)
-        result._check_shapes(path)
-        return result
+        arrays, optional, meta = read_result_file(path, FORMAT_VERSION)
+        return cls(**arrays, **optional, meta=meta)
 
     def _check_shapes(self, source: object) -> None:
-        n, ndof = self.q.shape if self.q.ndim == 2 else (-1, -1)
-        for name in _ARRAYS[1:]:
-            if getattr(self, name).shape != (n, ndof) or self.t.shape != (n,):
-                raise ResultFileError(f"{source}: inconsistent array shapes ({name}); the file is corrupt")
+        arrays = {name: np.asarray(getattr(self, name)) for name in _ARRAYS}
+        optional = {name: getattr(self, name) for name in _OPTIONAL_ARRAYS}
+        optional = {name: None if value is None else np.asarray(value) for name, value in optional.items()}
+        check_result_fields(source, arrays, optional, self.meta)
 
-    def to_csv(self, path: str | Path) -> Path:
+    def to_csv(self, path: str | Path, *, overwrite: bool = False) -> Path:
         """Write the per-step arrays as CSV (one row per control step, a header of column names).
+
+        Args:
+            path: The file.
+            overwrite: Replace an existing file (refused by default).
 
         Returns:
             The path written.
+
+        Raises:
+            OutputExistsError: The file exists and ``overwrite`` is false.
+            OutputError: It cannot be written.
         """
-        path = Path(path)
+        path = output_path(path, "path")
         columns = [self.t[:, None]]
         header = ["t"]
         for name in (*_ARRAYS[1:], *_OPTIONAL_ARRAYS):
@@ -190,8 +183,16 @@ class Result:
                 labels = self.joint_names
             header += [f"{name}[{label}]" for label in labels]
         table = np.hstack(columns)
-        atomic_write(
+        _write(
             path,
+            overwrite,
             lambda handle: np.savetxt(handle, table, delimiter=",", header=",".join(header), comments="", fmt="%.10g"),
         )
         return path
+
+
+def _write(path: Path, overwrite: bool, write: Callable[[IO[bytes]], Any]) -> None:
+    """One output file, checked, claimed and written atomically (never over a file unless ``overwrite``)."""
+    check_file_target(path, overwrite)
+    with claim(path):
+        atomic_write(path, write, exclusive=not overwrite)
