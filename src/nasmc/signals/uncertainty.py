@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
-from ..errors import DimensionError, NonFiniteError, ParameterError
+from ..errors import DimensionError, NonFiniteError, ParameterError, UnknownNameError
 from ..model.robot import Robot
 
 
@@ -91,27 +91,37 @@ def point_mass_parameters(mass: float, offset: npt.ArrayLike = (0.0, 0.0, 0.0)) 
     return np.array([mass, mass * x, mass * y, mass * z, *moments])
 
 
-def with_payload(robot: Robot, mass: float, offset: npt.ArrayLike = (0.0, 0.0, 0.0)) -> Robot:
-    """The robot carrying a point mass rigidly attached to its last link.
+def with_payload(
+    robot: Robot, mass: float, offset: npt.ArrayLike = (0.0, 0.0, 0.0), *, joint: str | None = None
+) -> Robot:
+    """The robot carrying a point mass rigidly attached to one of its bodies (default the last).
 
-    The payload's parameters (:func:`point_mass_parameters`) are added to those of the last body
-    (the last joint in :attr:`Robot.body_names`, the end effector of a serial arm); standard
-    parameters of rigidly joined bodies add up.
+    The payload's parameters (:func:`point_mass_parameters`) are added to those of the body of
+    ``joint`` (default the last joint in :attr:`Robot.body_names`; for the tool of an arm whose
+    URDF goes on past the wrist, the joint that carries the tool frame); standard parameters of
+    rigidly joined bodies add up.
 
     Args:
         robot: The robot without the payload (e.g. a plant from :func:`scaled_inertia`).
         mass: The payload's mass, ≥ 0 [kg].
-        offset: Its position in the last joint's frame, shape (3,) [m]; default the joint's origin.
+        offset: Its position in the joint's frame, shape (3,) [m]; default the joint's origin.
+        joint: The joint whose body carries it; default the last.
 
     Returns:
         A new robot with the same kinematics.
 
     Raises:
         DimensionError, NonFiniteError, ParameterError: As for :func:`point_mass_parameters`.
+        UnknownNameError: ``joint`` is not a joint of the robot.
     """
     extra = point_mass_parameters(mass, offset)
+    body = robot.body_count - 1
+    if joint is not None:
+        if joint not in robot.body_names:
+            raise UnknownNameError("joint to carry the payload", joint, robot.body_names)
+        body = robot.body_names.index(joint)
     theta = robot.parameters
-    theta[-10:] += extra
+    theta[10 * body : 10 * body + 10] += extra
     return robot.with_parameters(theta)
 
 
