@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -185,50 +185,57 @@ def min_rate(
     scenario = base_scenario(base)
     design = scenario.control_rate
     used = {**scenario.gains[controller], **(gains or {})}
-    high = float(high or design)
-    low = float(low or high / 64.0)
     probes: list[dict[str, Any]] = []
-
-    def probe(rate: float, opened: Runner) -> bool:
-        definition = {
-            "robot": robot,
-            "duration": duration,
-            "controllers": [controller],
-            "sampling": "lhs",
-            "samples": plants,
-            "seed": seed,
-            "gains": {controller: dict(used)},
-            "factors": {
-                "control_rate": rate,
-                "mass_scale": {"low": 1 - mass_spread, "high": 1 + mass_spread},
-                "vibration_seed": "spawn",
-            },
-        }
-        table = study(definition, runner=opened, progress=None).table
-        diverged = int((table["status"] != "ok").sum())
-        worst = float(table["err_max_deg"].max()) if diverged == 0 else None
-        stable = worst is not None and worst <= STABLE_ERROR_DEG
-        probes.append({"rate_hz": rate, "stable": stable, "diverged": diverged, "worst_err_deg": worst})
-        return stable
+    common = {"robot": robot, "duration": duration, "controllers": [controller], "sampling": "lhs"}
+    plant_factors = {"mass_scale": {"low": 1 - mass_spread, "high": 1 + mass_spread}, "vibration_seed": "spawn"}
 
     with _runner(runner, workers, scheduler) as opened:
-        for _ in range(4):
-            if probe(high, opened):
-                break
-            high *= 4.0
+
+        def probe(rate: float) -> bool:
+            definition = {**common, "samples": plants, "seed": seed, "gains": {controller: dict(used)}}
+            definition["factors"] = {"control_rate": rate, **plant_factors}
+            table = study(definition, runner=opened, progress=None).table
+            diverged = int((table["status"] != "ok").sum())
+            worst = float(table["err_max_deg"].max()) if diverged == 0 else None
+            stable = worst is not None and worst <= STABLE_ERROR_DEG
+            probes.append({"rate_hz": rate, "stable": stable, "diverged": diverged, "worst_err_deg": worst})
+            return stable
+
+        top = float(high or design)
+        stable, unstable = bisect_rate(probe, float(low or top / 64.0), top, tolerance, floor=20.0 / duration)
+    return _rate_report(robot, controller, design, used, probes, stable, unstable)
+
+
+def bisect_rate(
+    probe: Callable[[float], bool], low: float, high: float, tolerance: float, floor: float
+) -> tuple[float | None, float | None]:
+    """Geometric bisection for the lowest rate where ``probe`` holds, assuming it holds above some rate.
+
+    ``high`` is raised (×4, up to three times) until the probe holds and ``low`` lowered (÷4, not
+    below ``floor`` [Hz]) until it fails; then the bracket is halved in log scale until
+    high / low ≤ 1 + ``tolerance``.
+
+    Returns:
+        (lowest rate found to hold, highest rate found to fail); the first is None when even the
+        highest probed rate fails, the second None when the probe holds down to the floor.
+    """
+    for attempt in range(4):
+        if probe(high):
+            break
+        if attempt == 3:
+            return None, high
+        high *= 4.0
+    while probe(low):
+        if low <= floor:
+            return low, None
+        low = max(low / 4.0, floor)
+    while high / low > 1.0 + tolerance:
+        middle = math.sqrt(high * low)
+        if probe(middle):
+            high = middle
         else:
-            return _rate_report(robot, controller, design, used, probes, None, high)
-        while probe(low, opened):
-            if low < 1.0 / duration * 20:
-                return _rate_report(robot, controller, design, used, probes, low, None)
-            low /= 4.0
-        while high / low > 1.0 + tolerance:
-            middle = math.sqrt(high * low)
-            if probe(middle, opened):
-                high = middle
-            else:
-                low = middle
-    return _rate_report(robot, controller, design, used, probes, high, low)
+            low = middle
+    return high, low
 
 
 def _rate_report(
@@ -344,21 +351,7 @@ def robustness_map(
     table = result.table
     masses = sorted(table["mass_scale"].unique())
     payloads = sorted(table["payload_mass"].unique())
-    worst: dict[str, list[list[float | None]]] = {}
-    diverged: dict[str, list[list[int]]] = {}
-    for name in names:
-        rows = table[table["controller"] == name]
-        grid, failed = [], []
-        for m in masses:
-            cells, counts = [], []
-            for p in payloads:
-                cell = rows[(rows["mass_scale"] == m) & (rows["payload_mass"] == p)]
-                bad = int((cell["status"] != "ok").sum())
-                cells.append(None if bad else float(cell["err_max_deg"].max()))
-                counts.append(bad)
-            grid.append(cells)
-            failed.append(counts)
-        worst[name], diverged[name] = grid, failed
+    worst, diverged = _worst_grids(table, names, masses, payloads)
     return {
         "command": "robustness-map",
         "robot": robot,
@@ -375,6 +368,28 @@ def robustness_map(
         "seconds": result.seconds,
         "workers": result.workers,
     }
+
+
+def _worst_grids(
+    table: Any, names: Sequence[str], masses: Sequence[float], payloads: Sequence[float]
+) -> tuple[dict[str, list[list[float | None]]], dict[str, list[list[int]]]]:
+    """Per controller, the worst max |Δq| of each (mass, payload) cell (None if a run diverged) and the failures."""
+    worst: dict[str, list[list[float | None]]] = {}
+    diverged: dict[str, list[list[int]]] = {}
+    for name in names:
+        rows = table[table["controller"] == name]
+        grid, failed = [], []
+        for m in masses:
+            cells, counts = [], []
+            for p in payloads:
+                cell = rows[(rows["mass_scale"] == m) & (rows["payload_mass"] == p)]
+                bad = int((cell["status"] != "ok").sum())
+                cells.append(None if bad else float(cell["err_max_deg"].max()))
+                counts.append(bad)
+            grid.append(cells)
+            failed.append(counts)
+        worst[name], diverged[name] = grid, failed
+    return worst, diverged
 
 
 def plot_robustness_map(report: dict[str, Any]) -> Figure:

@@ -167,25 +167,10 @@ def tune(
     """
     import optuna
 
-    if trials < 1 or plants < 1 or held_out < 1 or not span > 1:
-        raise ParameterError("trials/plants/held_out/span", (trials, plants, held_out, span), "use >= 1 and span > 1")
-    if out is not None:
-        check_writable([Path(out)], force)
-    base = base_scenario(parse_study({"robot": robot, "duration": duration, "control_rate": control_rate}))
-    if controller not in base.gains:
-        raise StudyError("controller", f"{controller!r} has no gains in {base.name}")
-    derived = dict(base.gains[controller])
-    keys = [key for key in SCALABLE_GAINS if key in derived and np.all(np.asarray(derived[key], dtype=float) > 0)]
-    common = {
-        "robot": robot,
-        "duration": duration,
-        "control_rate": control_rate,
-        "controllers": [controller],
-        "sampling": "lhs",
-        "factors": _plant_factors(base, mass_spread),
-    }
-    tuning_plants = {**common, "samples": plants, "seed": seed}
-    held_plants = {**common, "samples": held_out, "seed": seed + HELD_OUT_SEED}
+    _check(trials, plants, held_out, span, out, force)
+    base, derived, keys, plant_sets = _setup(robot, controller, duration, control_rate, mass_spread, seed)
+    tuning_plants = {**plant_sets, "samples": plants, "seed": seed}
+    held_plants = {**plant_sets, "samples": held_out, "seed": seed + HELD_OUT_SEED}
 
     def scaled(scales: Mapping[str, float]) -> dict[str, Any]:
         gains = dict(derived)
@@ -219,6 +204,33 @@ def tune(
         if tuned is not None:
             report_held["tuned"] = _evaluate(held_plants, tuned, opened, tv_weight)
     return _tune_report(locals(), search, feasible, out, force)
+
+
+def _check(trials: int, plants: int, held_out: int, span: float, out: str | Path | None, force: bool) -> None:
+    if trials < 1 or plants < 1 or held_out < 1 or not span > 1:
+        raise ParameterError("trials/plants/held_out/span", (trials, plants, held_out, span), "use >= 1 and span > 1")
+    if out is not None:
+        check_writable([Path(out)], force)
+
+
+def _setup(
+    robot: str, controller: str, duration: float | None, control_rate: float | None, mass_spread: float, seed: int
+) -> tuple[Scenario, dict[str, Any], list[str], dict[str, Any]]:
+    """The base scenario, the derived gains, the gains tuned and the study keys shared by every plant set."""
+    base = base_scenario(parse_study({"robot": robot, "duration": duration, "control_rate": control_rate}))
+    if controller not in base.gains:
+        raise StudyError("controller", f"{controller!r} has no gains in {base.name}")
+    derived = dict(base.gains[controller])
+    keys = [key for key in SCALABLE_GAINS if key in derived and np.all(np.asarray(derived[key], dtype=float) > 0)]
+    common = {
+        "robot": robot,
+        "duration": duration,
+        "control_rate": control_rate,
+        "controllers": [controller],
+        "sampling": "lhs",
+        "factors": _plant_factors(base, mass_spread),
+    }
+    return base, derived, keys, common
 
 
 def _tune_report(values: dict[str, Any], search: Any, feasible: list[Any], out: Any, force: bool) -> dict[str, Any]:
