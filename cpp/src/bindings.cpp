@@ -7,6 +7,7 @@
 #include <nanobind/stl/vector.h>
 
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <stdexcept>
@@ -37,9 +38,18 @@ Eigen::Map<const Vector> view(const In1& a) { return {a.data(), static_cast<Eige
 
 Vector vector(const In1& a) { return view(a); }
 
+// A vector of n values (the loop's own calls: NaN goes on to the divergence check, as in Python).
+void need_size(const In1& a, int n, const char* what) {
+  if (static_cast<int>(a.shape(0)) != n)
+    throw std::invalid_argument(std::string("nasmc: ") + what + " needs " + std::to_string(n) + " values");
+}
+
+// A vector of n finite values, or ValueError (nasmc's Python side then raises its own error).
 void need(const In1& a, int n, const char* what) {
   if (static_cast<int>(a.shape(0)) != n)
     throw std::invalid_argument(std::string("nasmc: ") + what + " needs " + std::to_string(n) + " values");
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(a.data()[i])) throw std::invalid_argument(std::string("nasmc: ") + what + " is not finite");
 }
 
 Array1 to_numpy(const Vector& v) {
@@ -132,7 +142,7 @@ NB_MODULE(_core, m) {
           "rk4",
           [](Arm& a, const In1& q, const In1& dq, const In1& u, double h, Out1 q_out, Out1 dq_out) {
             const int n = a.ndof();
-            need(q, n, "q"); need(dq, n, "dq"); need(u, n, "u");
+            need_size(q, n, "q"); need_size(dq, n, "dq"); need_size(u, n, "u");
             if (static_cast<int>(q_out.shape(0)) != n || static_cast<int>(dq_out.shape(0)) != n)
               throw std::invalid_argument("nasmc: q_out and dq_out need one value per joint");
             Eigen::Map<Vector> qo(q_out.data(), n), dqo(dq_out.data(), n);
@@ -164,24 +174,18 @@ NB_MODULE(_core, m) {
           [](nasmc::Controller& c, const In1& q, const In1& dq, const In1& q_d, const In1& dq_d, const In1& ddq_d,
              double period) {
             const int n = c.ndof();
-            need(q, n, "q"); need(dq, n, "dq"); need(q_d, n, "q_d"); need(dq_d, n, "dq_d"); need(ddq_d, n, "ddq_d");
+            need_size(q, n, "q"); need_size(dq, n, "dq"); need_size(q_d, n, "q_d"); need_size(dq_d, n, "dq_d");
+            need_size(ddq_d, n, "ddq_d");
             return to_numpy(c.step(view(q), view(dq), view(q_d), view(dq_d), view(ddq_d), period));
           },
           "q"_a, "dq"_a, "q_d"_a, "dq_d"_a, "ddq_d"_a, "period"_a)
-      .def(
-          "step_into",
-          [](nasmc::Controller& c, const In1& q, const In1& dq, const In1& q_d, const In1& dq_d, const In1& ddq_d,
-             double period, Out1 tau) {
-            const Vector& out = c.step(view(q), view(dq), view(q_d), view(dq_d), view(ddq_d), period);
-            std::copy_n(out.data(), out.size(), tau.data());
-          },
-          "Unchecked step into a preallocated tau (for Python's fast path).")
       .def(
           "step_state",
           [](nasmc::Controller& c, const In1& q, const In1& dq, const In1& q_d, const In1& dq_d, const In1& ddq_d,
              double period, Out1 tau, nb::object eta, nb::object theta) {
             const int n = c.ndof();
-            need(q, n, "q"); need(dq, n, "dq"); need(q_d, n, "q_d"); need(dq_d, n, "dq_d"); need(ddq_d, n, "ddq_d");
+            need_size(q, n, "q"); need_size(dq, n, "dq"); need_size(q_d, n, "q_d"); need_size(dq_d, n, "dq_d");
+            need_size(ddq_d, n, "ddq_d");
             Vector* estimate = c.estimate();
             double* theta_data = nullptr;
             if (estimate != nullptr && !theta.is_none()) {

@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 
 from ..common.validation import as_array, finite_number
 from ..errors import ModelError, ParameterError, UnknownNameError
+from .compiled_calls import compiled_call
 from .structure import AmbiguousTipError, ArmStructure, arm_structure, mimic_joints, mimic_positions
 from .urdf import check_model, load_urdf_model
 
@@ -347,12 +348,14 @@ class Robot:
         return out
 
     # ------------------------------------------------------------------ dynamics
+    @compiled_call
     def mass_matrix(self, q: npt.ArrayLike) -> NDArray[np.float64]:
         """Inertia matrix M(q) of Eq. 1, full and symmetric, shape (ndof, ndof) [kg·m²]."""
         cfg = self._config(self._check_vector("q", q))
         upper = pin.crba(self._model, self._data, cfg)
         return np.triu(upper) + np.triu(upper, 1).T
 
+    @compiled_call
     def coriolis_matrix(self, q: npt.ArrayLike, dq: npt.ArrayLike) -> NDArray[np.float64]:
         """Coriolis–centripetal matrix C(q, dq) of Eq. 1 (the paper's V_m), shape (ndof, ndof).
 
@@ -362,11 +365,13 @@ class Robot:
         cfg = self._config(self._check_vector("q", q))
         return pin.computeCoriolisMatrix(self._model, self._data, cfg, self._check_vector("dq", dq)).copy()
 
+    @compiled_call
     def gravity(self, q: npt.ArrayLike) -> NDArray[np.float64]:
         """Gravity torque g(q) of Eq. 1 (the paper's G), shape (ndof,) [N·m or N]."""
         cfg = self._config(self._check_vector("q", q))
         return pin.computeGeneralizedGravity(self._model, self._data, cfg).copy()
 
+    @compiled_call
     def inverse_dynamics(self, q: npt.ArrayLike, dq: npt.ArrayLike, ddq: npt.ArrayLike) -> NDArray[np.float64]:
         """Joint torques M(q) ddq + C(q, dq) dq + g(q) (Pinocchio's RNEA), shape (ndof,) [N·m]."""
         cfg = self._config(self._check_vector("q", q))
@@ -374,6 +379,7 @@ class Robot:
             self._model, self._data, cfg, self._check_vector("dq", dq), self._check_vector("ddq", ddq)
         ).copy()
 
+    @compiled_call
     def forward_dynamics(self, q: npt.ArrayLike, dq: npt.ArrayLike, tau: npt.ArrayLike) -> NDArray[np.float64]:
         """Joint accelerations M⁻¹(τ − C dq − g) (Pinocchio's ABA), shape (ndof,) [rad/s²]."""
         cfg = self._config(self._check_vector("q", q))
@@ -381,6 +387,7 @@ class Robot:
             self._model, self._data, cfg, self._check_vector("dq", dq), self._check_vector("tau", tau)
         ).copy()
 
+    @compiled_call
     def regressor(
         self, q: npt.ArrayLike, dq: npt.ArrayLike, dq_r: npt.ArrayLike, ddq_r: npt.ArrayLike
     ) -> NDArray[np.float64]:
