@@ -8,9 +8,10 @@ from numpy.typing import NDArray
 
 from .. import compiled
 from ..compiled.laws import compiled_law
-from ..errors import DimensionError, NonFiniteError, ParameterError
+from ..errors import DimensionError, NasmcError, NonFiniteError, ParameterError
 from ..model.robot import Robot
 from .base import Controller, gain_vector, sliding_rate, sliding_terms
+from .checks import all_finite, checked_period, step_error
 from .switching import switching_function
 
 
@@ -88,6 +89,8 @@ class AdaptiveSlidingMode(Controller):
         self.leakage = _leakage(leakage)
         self.lower, self.upper = _bounds(parameter_bounds, count, self.theta0)
         self._theta_hat = self.theta0.copy()
+        self._theta_before = self.theta0.copy()  # θ̂ before the step, restored if the step is refused
+        self._period_checked = 0.0  # the last period checked (NaN never equals it, so it is refused)
         self._eta = np.zeros(n)
         self._adapted_columns = np.arange(count) if self._columns is None else np.asarray(self._columns)
         self._tau = np.zeros(n)
@@ -159,6 +162,28 @@ class AdaptiveSlidingMode(Controller):
         :meth:`step_plain`; both compute the same numbers. The compiled law reads the gains at the
         first call; θ̂ and η stay in this object's arrays.
         """
+        if period != self._period_checked:
+            self._period_checked = checked_period(period)
+        self._theta_before[:] = self._theta_hat
+        try:
+            tau = self._step_unchecked(q, dq, q_d, dq_d, ddq_d, period)
+        except (TypeError, ValueError, IndexError, NasmcError):
+            self._theta_hat[:] = self._theta_before
+            raise step_error(self, (q, dq, q_d, dq_d, ddq_d), period) from None
+        if not all_finite(tau, self._theta_hat):  # a non-finite input makes τ non-finite
+            self._theta_hat[:] = self._theta_before  # θ̂ never takes a non-finite value
+            raise step_error(self, (q, dq, q_d, dq_d, ddq_d), period)
+        return tau
+
+    def _step_unchecked(
+        self,
+        q: NDArray[np.float64],
+        dq: NDArray[np.float64],
+        q_d: NDArray[np.float64],
+        dq_d: NDArray[np.float64],
+        ddq_d: NDArray[np.float64],
+        period: float,
+    ) -> NDArray[np.float64]:
         if compiled.enabled():
             try:
                 return self._step_compiled(q, dq, q_d, dq_d, ddq_d, period)

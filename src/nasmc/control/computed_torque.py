@@ -8,6 +8,7 @@ from numpy.typing import NDArray
 
 from ..model.robot import Robot
 from .base import Controller, gain_vector
+from .checks import guarded_step
 
 
 class ComputedTorque(Controller):
@@ -55,6 +56,18 @@ class ComputedTorque(Controller):
         period: float,
     ) -> NDArray[np.float64]:
         """τ = RNEA(q, q̇, q̈_d + Kd Δq̇ + Kp Δq) of the model [N·m]."""
+        return guarded_step(self, self._torque, (q, dq, q_d, dq_d, ddq_d), period)
+
+    def _torque(
+        self,
+        q: NDArray[np.float64],
+        dq: NDArray[np.float64],
+        q_d: NDArray[np.float64],
+        dq_d: NDArray[np.float64],
+        ddq_d: NDArray[np.float64],
+        period: float,
+    ) -> NDArray[np.float64]:
+        """Unchecked :meth:`step`."""
         acceleration = ddq_d + self.Kd * (dq_d - dq) + self.Kp * (q_d - q)
         return self.robot.inverse_dynamics(q, dq, acceleration)
 

@@ -8,6 +8,7 @@ from numpy.typing import NDArray
 
 from ..model.robot import Robot
 from .base import Controller, gain_vector
+from .checks import guarded_step
 
 
 class PDGravity(Controller):
@@ -50,6 +51,18 @@ class PDGravity(Controller):
         period: float,
     ) -> NDArray[np.float64]:
         """τ = Kp Δq + Kd Δq̇ + ĝ(q) [N·m]; the reference acceleration is not used."""
+        return guarded_step(self, self._torque, (q, dq, q_d, dq_d, ddq_d), period, unused=(ddq_d,))
+
+    def _torque(
+        self,
+        q: NDArray[np.float64],
+        dq: NDArray[np.float64],
+        q_d: NDArray[np.float64],
+        dq_d: NDArray[np.float64],
+        ddq_d: NDArray[np.float64],
+        period: float,
+    ) -> NDArray[np.float64]:
+        """Unchecked :meth:`step`."""
         return self.Kp * (q_d - q) + self.Kd * (dq_d - dq) + self.robot.gravity(q)
 
     def settings(self) -> dict[str, object]:

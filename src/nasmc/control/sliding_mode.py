@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 from ..model.robot import Robot
 from .base import Controller, gain_vector, sliding_rate, sliding_terms
+from .checks import guarded_step
 from .switching import switching_function
 
 
@@ -78,6 +79,18 @@ class SlidingMode(Controller):
         period: float,
     ) -> NDArray[np.float64]:
         """τ = M̂ q̈_r + Ĉ q̇_r + ĝ + K1 η + K2 sgn(η) [N·m]."""
+        return guarded_step(self, self._torque, (q, dq, q_d, dq_d, ddq_d), period)
+
+    def _torque(
+        self,
+        q: NDArray[np.float64],
+        dq: NDArray[np.float64],
+        q_d: NDArray[np.float64],
+        dq_d: NDArray[np.float64],
+        ddq_d: NDArray[np.float64],
+        period: float,
+    ) -> NDArray[np.float64]:
+        """Unchecked :meth:`step`."""
         eta, dq_r, ddq_r = sliding_terms(q, dq, q_d, dq_d, ddq_d, self.sigma)  # Eq. 3 and 11
         self._eta = eta
         robot = self.robot

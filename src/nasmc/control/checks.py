@@ -1,0 +1,94 @@
+"""Checks of a control step's inputs and outputs, cheap on the happy path and precise on failure.
+
+A control law is called hundreds of thousands of times per run, so :meth:`Controller.step` does
+not check its five vectors before computing (that would cost several µs per call). Instead a
+non-finite input is found from its effect: it makes the torque non-finite (every input enters τ),
+which one sum over a short Python list detects in ~0.2 µs. Only then are the arguments examined
+one by one (:func:`step_error`) to name the culprit, and a law with a state (θ̂) restores it from
+the copy taken before the step, so θ̂ never takes a non-finite value.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..common.validation import as_array
+from ..errors import NasmcError, NonFiniteError, ParameterError
+
+#: The names of :meth:`Controller.step`'s vector arguments, in order.
+STEP_ARGUMENTS = ("q", "dq", "q_d", "dq_d", "ddq_d")
+
+
+def checked_period(period: object) -> float:
+    """The control period, a finite number > 0 [s].
+
+    Raises:
+        ParameterError: NaN, infinite, zero, negative or not a number.
+    """
+    if isinstance(period, bool | np.bool_) or not isinstance(period, int | float | np.integer | np.floating):
+        raise ParameterError("period", period, "expected the control period as a number of seconds")
+    value = float(period)
+    if not (math.isfinite(value) and value > 0):
+        raise ParameterError("period", period, "the control period must be a finite number > 0 [s]")
+    return value
+
+
+def all_finite(*vectors: NDArray[np.float64]) -> bool:
+    """Whether every entry of the vectors is finite (a sum of Python floats: NaN and ±inf propagate)."""
+    total = 0.0
+    for vector in vectors:
+        total += sum(vector.tolist())
+    return math.isfinite(total) or all(bool(np.all(np.isfinite(vector))) for vector in vectors)
+
+
+def step_error(controller: object, arguments: tuple[object, ...], period: object = 1.0) -> NasmcError:
+    """The error that names what is wrong with a step's arguments (or its result, if they are fine).
+
+    Args:
+        controller: The controller (its ``robot.ndof`` gives the shapes; its ``name`` the message).
+        arguments: q, dq, q_d, dq_d, ddq_d as given.
+        period: The period as given.
+
+    Returns:
+        A DimensionError, NonFiniteError or ParameterError naming the argument, or a
+        NonFiniteError about the torque or the estimate when every argument is fine.
+    """
+    n = controller.robot.ndof  # type: ignore[attr-defined]
+    name = getattr(controller, "name", type(controller).__name__)
+    for argument, value in zip(STEP_ARGUMENTS, arguments, strict=True):
+        try:
+            as_array(argument, value, (n,), hint=f"one value per degree of freedom of {controller.robot.name}")  # type: ignore[attr-defined]
+        except NasmcError as error:
+            return error
+    try:
+        checked_period(period)
+    except NasmcError as error:
+        return error
+    return NonFiniteError(f"the torque (or the estimate θ̂) of {name}: its gains or θ̂ overflow for this state")
+
+
+def guarded_step(
+    controller: object,
+    torque: Callable[..., NDArray[np.float64]],
+    arguments: tuple[object, ...],
+    period: object,
+    unused: tuple[NDArray[np.float64], ...] = (),
+) -> NDArray[np.float64]:
+    """``torque(*arguments, period)`` of a stateless law, refused with the argument named if unusable.
+
+    ``unused`` are inputs the law ignores (they cannot make τ non-finite), checked all the same.
+
+    Raises:
+        DimensionError, NonFiniteError, ParameterError: From :func:`step_error`.
+    """
+    try:
+        tau = torque(*arguments, period)
+    except (TypeError, ValueError, IndexError, NasmcError):
+        raise step_error(controller, arguments, period) from None
+    if not all_finite(tau, *unused):
+        raise step_error(controller, arguments, period)
+    return tau
