@@ -33,7 +33,10 @@ def test_adaptive_sliding_mode_beats_pd_gravity_on_the_papers_scenario_with_a_pa
 
 def test_compare_json_has_every_controller_with_every_field(capsys):
     assert main(["compare", "--robot", "two_link", "--duration", "0.05", "--json"]) == 0
-    rows = json.loads(capsys.readouterr().out)
+    report = json.loads(capsys.readouterr().out)
+    assert report["command"] == "compare" and report["robot"] == "two_link"
+    assert report["scenario"]["duration_s"] == 0.05 and report["scenario"]["robot"] == "two_link"
+    rows = report["rows"]
     assert [row["controller"] for row in rows] == list(CONTROLLERS)
     for row in rows:
         assert set(row) == set(FIELDS)
@@ -60,7 +63,7 @@ def test_compare_table_has_a_line_per_controller_and_joint(capsys):
 def test_a_diverging_controller_is_a_row_not_a_crash(capsys):
     # The paper's gains at 500 Hz: far too slow a loop for them on this light arm.
     assert main(["compare", "--robot", "two_link", "--duration", "1", "--rate", "500", "--json"]) == 0
-    rows = json.loads(capsys.readouterr().out)
+    rows = json.loads(capsys.readouterr().out)["rows"]
     diverged = [row for row in rows if row["status"] == "diverged"]
     assert diverged, "expected at least one diverging law"
     for row in diverged:

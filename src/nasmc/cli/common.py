@@ -1,12 +1,13 @@
-"""What the commands share: registration, scenario options and a progress line."""
+"""What the commands share: registration, scenario options and the progress display."""
 
 from __future__ import annotations
 
 import argparse
-import sys
+import json
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
+from ..common.progress import Progress
 from ..model.catalog import examples, resolve_robot
 
 if TYPE_CHECKING:
@@ -29,14 +30,30 @@ def add_command(
     parser.set_defaults(run=run)
 
 
-def progress_bar(label: str) -> Callable[[float], None]:
-    """A progress line on stderr: ``label: 42.0 %``, called with the completed fraction."""
+def progress_for(args: argparse.Namespace) -> Progress:
+    """The command's progress display on stderr (:mod:`nasmc.common.progress`).
 
-    def show(fraction: float) -> None:
-        end = "\n" if fraction >= 1.0 else ""
-        print(f"\r{label}: {100 * fraction:5.1f} %", end=end, file=sys.stderr, flush=True)
+    tqdm bars on a terminal, a line every few seconds otherwise, nothing with ``--json``.
+    """
+    return Progress(f"nasmc {args.command}", mode=None if getattr(args, "json", False) else "auto")
 
-    return show
+
+def json_report(args: argparse.Namespace, robot: Any, scenario: Any, **fields: Any) -> str:
+    """One JSON object that names what produced it, then the command's own fields.
+
+    Every ``--json`` of nasmc starts with ``command``, ``nasmc_version``, ``robot`` and
+    ``scenario`` (null where a command has none, e.g. ``examples``).
+
+    Args:
+        args: The parsed arguments (their ``command``).
+        robot: The robot's name (or names), or None.
+        scenario: The scenario's name or description, or None.
+        fields: The command's results.
+    """
+    from .. import __version__
+
+    header = {"command": args.command, "nasmc_version": __version__, "robot": robot, "scenario": scenario}
+    return json.dumps({**header, **fields})
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:

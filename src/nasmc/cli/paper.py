@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 
-from .common import add_command, progress_bar
+from .common import add_command, json_report, progress_for
 
 
 def _add_reproduce(parser: argparse.ArgumentParser) -> None:
@@ -19,27 +17,28 @@ def _add_reproduce(parser: argparse.ArgumentParser) -> None:
 
 
 def _run_reproduce(args: argparse.Namespace) -> int:
-    from ..studies import paper
+    from ..studies import paper, paper_notes
 
     options = {} if args.duration is None else {"duration": args.duration}
-    show = not args.json and sys.stderr.isatty()
     report = paper.reproduce(
         args.out,
         seed=args.seed,
         vibration_on=not args.no_vibration,
-        progress=progress_bar("simulating the paper's study") if show else None,
+        progress=progress_for(args),
         force=args.force,
         **options,
     )
     report.pop("result")
     if args.json:
-        print(json.dumps(report))
+        scenario = {"name": "paper", "seed": args.seed, "vibration": not args.no_vibration}
+        print(json_report(args, "two_link", scenario, **report))
         return 0
     print(paper.format_tables(report))
+    print()
+    print(paper_notes.explain(report))
     print("\nFiles:")
     for path in report["files"]:
         print(f"  {path}")
-    print("How each number is computed, and the paper's errata: docs/reproduction.md")
     return 0
 
 

@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
-from collections.abc import Callable
 
-from .common import CONTROLLER_NAMES, add_command, add_scenario_arguments, progress_bar, scenario_from
+from .common import CONTROLLER_NAMES, add_command, add_scenario_arguments, json_report, progress_for, scenario_from
 
 
 def _add_run(parser: argparse.ArgumentParser) -> None:
@@ -18,26 +15,22 @@ def _add_run(parser: argparse.ArgumentParser) -> None:
 
 
 def _run_run(args: argparse.Namespace) -> int:
-    from ..studies.compare import check_run_outputs, format_metrics, run_and_save
+    from ..studies.compare import check_run_outputs, format_metrics, run_and_save, scenario_summary
 
     chosen = scenario_from(args)
     out = args.out if args.out is not None else f"run_{chosen.model.name}_{args.controller}"
     check_run_outputs(chosen, args.controller, out, args.force)  # fails before anything runs
-    show = not args.json and sys.stderr.isatty()
     if not args.json:
-        print(chosen.describe(), end="\n\n")
-    progress = progress_bar(f"simulating {args.controller}") if show else None
-    result, files = run_and_save(chosen, args.controller, out, force=args.force, progress=progress)
+        print(chosen.describe(), end="\n\n", flush=True)
+    result, files = run_and_save(chosen, args.controller, out, force=args.force, progress=progress_for(args))
     if args.json:
         report = {
-            "robot": chosen.model.name,
             "controller": args.controller,
-            "scenario": chosen.name,
             "metrics": result.metrics().to_dict(),
             "saturation": result.meta.get("saturation"),
             "files": [str(path) for path in files],
         }
-        print(json.dumps(report))
+        print(json_report(args, chosen.model.name, scenario_summary(chosen), **report))
         return 0
     print(format_metrics(result))
     print("\nFiles:")
@@ -54,16 +47,14 @@ def _run_compare(args: argparse.Namespace) -> int:
     from ..studies.compare import compare
 
     chosen = scenario_from(args)
-    show = not args.json and sys.stderr.isatty()
     if not args.json:
-        print(chosen.describe(), end="\n\n")
-    bars: dict[str, Callable[[float], None]] = {}
-
-    def progress(name: str, fraction: float) -> None:
-        bars.setdefault(name, progress_bar(f"simulating {name:22s}"))(fraction)
-
-    comparison = compare(chosen, progress=progress if show else None)
-    print(comparison.to_json() if args.json else comparison.format_table())
+        print(chosen.describe(), end="\n\n", flush=True)
+    comparison = compare(chosen, progress=progress_for(args))
+    if args.json:
+        report = comparison.to_dict()
+        print(json_report(args, report.pop("robot"), report.pop("scenario"), **report))
+        return 0
+    print(comparison.format_table())
     return 0
 
 

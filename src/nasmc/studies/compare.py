@@ -17,7 +17,9 @@ base-parameter coordinates, beside its initial value. Standard parameters are no
 are mapped to E θ̂ first. The true value is that of the plant at the end of the run. The norm
 mixes units (kg, kg·m, kg·m²); compare the final value with the initial one.
 
-A controller whose run diverges is a row that says when and why.
+A controller whose run diverges is a row that says when and why. The text table, one run's
+metrics and the comparison figure are formatted by :mod:`nasmc.studies.comparison_table`
+(re-exported here).
 """
 
 from __future__ import annotations
@@ -26,19 +28,39 @@ import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..common.output import check_folder_target, output_folder
+from ..common.progress import Progress
 from ..errors import ParameterError, SimulationError, UnknownNameError
 from ..results.result import Result
 from ..simulation.simulator import simulate
+from .comparison_table import METRIC_COLUMNS, format_metrics, format_table, plot_comparison
 from .scenarios import Scenario
 
-if TYPE_CHECKING:
-    from matplotlib.figure import Figure
+__all__ = [
+    "FIELDS",
+    "JOINT_FIELDS",
+    "METRIC_COLUMNS",
+    "RUN_FILES",
+    "Comparison",
+    "ComparisonRow",
+    "check_run_outputs",
+    "compare",
+    "format_metrics",
+    "format_table",
+    "measure",
+    "parameter_error",
+    "plot_comparison",
+    "run_and_save",
+    "run_controller",
+    "run_files",
+    "scenario_summary",
+    "torque_variation",
+]
 
 #: The per-joint fields of a comparison row, in table order.
 JOINT_FIELDS = (
@@ -145,9 +167,13 @@ class Comparison:
         """The rows as a list of JSON-ready objects (see :meth:`ComparisonRow.to_dict`)."""
         return [row.to_dict() for row in self.rows]
 
+    def to_dict(self) -> dict[str, Any]:
+        """``{"robot", "scenario": scenario_summary(...), "rows": to_list()}``, JSON-ready."""
+        return {"robot": self.scenario.model.name, "scenario": scenario_summary(self.scenario), "rows": self.to_list()}
+
     def to_json(self) -> str:
-        """:meth:`to_list` as a JSON string."""
-        return json.dumps(self.to_list())
+        """:meth:`to_dict` as a JSON string."""
+        return json.dumps(self.to_dict())
 
     def format_table(self) -> str:
         """The comparison as a text table, one line per controller and joint."""
@@ -188,17 +214,40 @@ def run_controller(scenario: Scenario, name: str, progress: Callable[[float], No
     )
 
 
+def scenario_summary(scenario: Scenario) -> dict[str, Any]:
+    """What a scenario is, JSON-ready: its name, robot, duration [s], rate [Hz], mass error, payload."""
+    return {
+        "name": scenario.name,
+        "robot": scenario.model.name,
+        "duration_s": scenario.duration,
+        "control_rate_hz": scenario.control_rate,
+        "mass_factor": scenario.mass_factor,
+        "payload": None if scenario.payload is None else {k: _plain(v) for k, v in vars(scenario.payload).items()},
+        "torque_limit": scenario.torque_limit,
+        "bandwidth_hz": scenario.bandwidth_hz,
+    }
+
+
+def _plain(value: Any) -> Any:
+    """A JSON-ready copy of a number, array or string."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
 def compare(
     scenario: Scenario,
     controllers: Sequence[str] | None = None,
-    progress: Callable[[str, float], None] | None = None,
+    progress: Progress | None = None,
 ) -> Comparison:
     """Run every controller on the scenario and measure each run.
 
     Args:
         scenario: The scenario.
         controllers: Names of the controllers to run; default all the scenario has gains for.
-        progress: Called with the controller's name and the completed fraction of its run.
+        progress: Shows one phase per controller (``simulate NAME``); default silent.
 
     Returns:
         The comparison; a diverged run is a row with ``diverged_at_s`` and ``message`` set.
@@ -210,11 +259,12 @@ def compare(
     for name in names:
         if name not in scenario.gains:
             raise UnknownNameError("controller", name, scenario.controller_names)
+    progress = progress if progress is not None else Progress.quiet()
     rows = []
     for name in names:
-        callback = None if progress is None else _bind(progress, name)
         try:
-            result = run_controller(scenario, name, callback)
+            with progress.phase(f"simulate {name}", total=scenario.duration, unit="s simulated") as phase:
+                result = run_controller(scenario, name, phase.fraction)
         except SimulationError as error:
             rows.append(
                 ComparisonRow(
@@ -295,63 +345,6 @@ def parameter_error(result: Result, scenario: Scenario) -> tuple[float, float] |
     return float(np.linalg.norm(last - true)), float(np.linalg.norm(first - true))
 
 
-def format_table(comparison: Comparison) -> str:
-    """The comparison as text: one line per controller and joint, then the parameter errors."""
-    header = (
-        f"{'controller':22s} {'joint':22s} {'max|Δq|':>9s} {'rms Δq':>9s} {'rms τ':>9s} "
-        f"{'peak τ':>8s} {'TV(τ)':>10s} {'sat.':>6s}"
-    )
-    units = f"{'':22s} {'':22s} {'[deg]':>9s} {'[deg]':>9s} {'[N·m]':>9s} {'/limit':>8s} {'[N·m/s]':>10s} {'[%]':>6s}"
-    lines = [header, units, "-" * len(header)]
-    for row in comparison.rows:
-        if row.diverged:
-            lines.append(f"{row.controller:22s} DIVERGED at t = {row.diverged_at_s:.4g} s")
-            lines.append(f"{'':22s} {row.message}")
-            continue
-        for i, joint in enumerate(row.joint_names):
-            label = joint if row.error_units[i] == "deg" else f"{joint} [mm]"
-            lines.append(
-                f"{row.controller if i == 0 else '':22s} {label[:22]:22s} "
-                f"{row.err_max_deg[i]:9.4f} {row.err_rms_deg[i]:9.4f} {row.tau_rms_nm[i]:9.3f} "  # type: ignore[index]
-                f"{_fraction(row.tau_peak_fraction[i]):>8s} {row.tau_variation_nm_per_s[i]:10.1f} "  # type: ignore[index]
-                f"{100 * row.saturation_fraction[i]:6.1f}"  # type: ignore[index]
-            )
-    estimated = [row for row in comparison.rows if row.parameter_error is not None]
-    if estimated:
-        lines += ["", "Parameter error ‖θ̂ − θ_true‖ in base-parameter coordinates (θ_true: the plant at the end)"]
-        for row in estimated:
-            lines.append(
-                f"  {row.controller:22s} final {row.parameter_error:.4g}, initial {row.parameter_error_initial:.4g}"
-            )
-    timed = [row for row in comparison.rows if row.us_per_call is not None]
-    if timed:
-        lines += [
-            "",
-            "Controller time per call [µs]: " + ", ".join(f"{r.controller} {r.us_per_call:.1f}" for r in timed),
-        ]
-    return "\n".join(lines)
-
-
-def format_metrics(result: Result) -> str:
-    """The paper's metrics of one run (the keys of :meth:`nasmc.Metrics.to_dict`), one line per joint."""
-    metrics = result.metrics().to_dict()
-    labels = {
-        "err_max_deg": "max|Δq| [deg]",
-        "err_rms_deg": "rms Δq [deg]",
-        "tau_rms_nm": "rms τ [N·m]",
-        "tau_osc_hz": "τ osc. [Hz]",
-        "tau_settling_s": "settling [s]",
-    }
-    lines = [f"{'joint':22s}" + "".join(f"{labels.get(key, key):>15s}" for key in metrics)]
-    for i, joint in enumerate(result.joint_names):
-        lines.append(f"{joint[:22]:22s}" + "".join(f"{values[i]:15.4f}" for values in metrics.values()))
-    saturation = result.meta.get("saturation")
-    if saturation:
-        shown = ", ".join(f"{100 * v:.1f}" for v in saturation["active_fraction"])
-        lines.append(f"torque at the effort limit [% of steps]: {shown}")
-    return "\n".join(lines)
-
-
 #: The fewest control steps a saved run may have (its metrics need three samples).
 MIN_STEPS = 3
 
@@ -410,7 +403,7 @@ def run_and_save(
     name: str,
     out: str | Path | None,
     force: bool = False,
-    progress: Callable[[float], None] | None = None,
+    progress: Progress | None = None,
 ) -> tuple[Result, list[Path]]:
     """Run one controller and write its result and figures, never over an earlier run unless ``force``.
 
@@ -424,7 +417,7 @@ def run_and_save(
         name: The controller's name.
         out: Folder for ``result.npz`` and the figures, or None to write nothing.
         force: Replace the folder of an earlier run.
-        progress: Progress callback.
+        progress: Shows the phases (simulate, result file, figures); default silent.
 
     Returns:
         The result and the paths written.
@@ -435,57 +428,32 @@ def run_and_save(
         OutputError, OutputBusyError: ``out`` cannot be written, or another run writes it.
         SimulationError: The run diverged.
     """
+    progress = progress if progress is not None else Progress.quiet()
     if out is None:
-        return run_controller(scenario, name, progress), []
+        return _simulate_shown(scenario, name, progress), []
     targets = check_run_outputs(scenario, name, out, force)
     with output_folder(out, force, RUN_FILES.values()) as folder:
-        result = run_controller(scenario, name, progress)
+        result = _simulate_shown(scenario, name, progress)
         from ..results import plotting
 
-        result.save(folder.file(RUN_FILES["result"]))
-        for key in targets:
-            if key != "result":
+        with progress.phase("result file", total=1, unit="file"):
+            result.save(folder.file(RUN_FILES["result"]))
+        figures = [key for key in targets if key != "result"]
+        with progress.phase("figures", total=len(figures), unit="figures") as phase:
+            for key in figures:
                 plotting.save_figure(plotting.plot(result, key), folder.file(RUN_FILES[key]))
+                phase.advance()
     return result, list(targets.values())
 
 
-def plot_comparison(comparison: Comparison) -> Figure:
-    """A figure of the error norm ‖Δq‖ [deg] and the torque norm ‖τ‖ [N·m] of every run over time."""
-    from matplotlib.figure import Figure
-
-    figure = Figure(figsize=(9.0, 6.0), layout="constrained")
-    error_axis, torque_axis = figure.subplots(2, 1, sharex=True)
-    figure.suptitle(f"Controllers compared: {comparison.scenario.name}")
-    for row in comparison.rows:
-        if row.result is None:
-            continue
-        result = row.result
-        error_axis.plot(result.t, np.rad2deg(np.linalg.norm(result.error, axis=1)), lw=0.8, label=row.controller)
-        torque_axis.plot(result.t, np.linalg.norm(result.tau, axis=1), lw=0.5, label=row.controller)
-    error_axis.set_yscale("log")
-    error_axis.set_ylabel("‖Δq‖ [deg]")
-    torque_axis.set_ylabel("‖τ‖ [N·m]")
-    torque_axis.set_xlabel("time [s]")
-    for axis in (error_axis, torque_axis):
-        axis.grid(alpha=0.3)
-    error_axis.legend(fontsize="small", ncol=2)
-    payload = comparison.scenario.payload
-    if payload is not None:
-        for axis in (error_axis, torque_axis):
-            axis.axvspan(payload.start, min(payload.end, comparison.scenario.duration), color="0.9", zorder=0)
-    return figure
-
-
-def _bind(progress: Callable[[str, float], None], name: str) -> Callable[[float], None]:
-    return lambda fraction: progress(name, fraction)
+def _simulate_shown(scenario: Scenario, name: str, progress: Progress) -> Result:
+    """:func:`run_controller` as the ``simulate`` phase of ``progress``."""
+    with progress.phase("simulate", total=scenario.duration, unit="s simulated") as phase:
+        return run_controller(scenario, name, phase.fraction)
 
 
 def _units(kinds: Sequence[str]) -> tuple[str, ...]:
     return tuple("mm" if kind == "prismatic" else "deg" for kind in kinds)
-
-
-def _fraction(value: float) -> str:
-    return "—" if not np.isfinite(value) else f"{value:.3f}"
 
 
 def _json_number(value: float | None) -> float | None:

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..common.output import check_writable
+from ..common.progress import Progress
 from ..control import AdaptiveSlidingMode
 from ..model.catalog import load_example
 from ..model.robot import Robot
@@ -167,7 +168,7 @@ def reproduce(
     out: str | Path | None,
     seed: int = 0,
     vibration_on: bool = True,
-    progress: Callable[[float], None] | None = None,
+    progress: Progress | None = None,
     force: bool = False,
     **run_options: Any,
 ) -> dict[str, Any]:
@@ -177,7 +178,7 @@ def reproduce(
         out: Folder for the files (None writes nothing).
         seed: Vibration seed.
         vibration_on: Include the vibration.
-        progress: Progress callback.
+        progress: Shows each phase (simulate, figures, result file, animation); default silent.
         force: Overwrite files of an earlier run in ``out``.
         run_options: Passed to :func:`run` (e.g. ``duration``).
 
@@ -188,34 +189,19 @@ def reproduce(
     Raises:
         nasmc.errors.OutputExistsError: ``out`` holds an earlier run and ``force`` is false.
     """
+    progress = progress if progress is not None else Progress.quiet()
     targets = {}
     if out is not None:
-        folder = Path(out)
-        targets = {key: folder / name for key, name in FILES.items()}
+        targets = {key: Path(out) / name for key, name in FILES.items()}
         check_writable(list(targets.values()), force)
-    result = run(seed=seed, vibration=vibration_on, progress=progress, **run_options)
-    metrics = result.metrics()
-    timing = result.meta["timing"]
-    written: list[str] = []
+    duration = float(run_options.get("duration", DURATION))
+    with progress.phase("simulate", total=duration, unit="s simulated") as phase:
+        result = run(seed=seed, vibration=vibration_on, progress=phase.fraction, **run_options)
     if targets:
-        from ..results import plotting
-
-        result.save(targets["result"])
-        parts = {"payload τ_l": payload().torque(result.t)}
-        if vibration_on:
-            parts["vibration τ_v"] = vibration(seed).torque(result.t)
-        figures = {
-            "disturbances": plotting.disturbance(result, parts),
-            "torques": plotting.torque(result),
-            "tracking": plotting.tracking(result),
-            "errors": plotting.error(result),
-        }
-        for key, figure in figures.items():
-            plotting.save_figure(figure, targets[key])
-        result.animate(targets["animation"], force=force)
-        written = [str(targets[key]) for key in FILES]
+        write_files(result, targets, seed=seed, vibration_on=vibration_on, force=force, progress=progress)
+    timing = result.meta["timing"]
     return {
-        "metrics": metrics.to_dict(),
+        "metrics": result.metrics().to_dict(),
         "timing": {"calls": int(timing["calls"]), "us_per_call": timing["us_per_call"], "total_s": timing["total_s"]},
         "paper": {key: list(values) for key, values in PAPER_METRICS.items()},
         "paper_timing": {
@@ -223,9 +209,50 @@ def reproduce(
             "us_per_call": TABLE_3["ms_per_call"] * 1000.0,
             "total_s": TABLE_3["total_s"],
         },
-        "files": written,
+        "files": [str(targets[key]) for key in FILES] if targets else [],
         "result": result,
     }
+
+
+def write_files(
+    result: Result,
+    targets: dict[str, Path],
+    *,
+    seed: int = 0,
+    vibration_on: bool = True,
+    force: bool = False,
+    progress: Progress | None = None,
+) -> None:
+    """Write the paper's Figures 2–5, the result file and the animation of a run (:data:`FILES`).
+
+    Args:
+        result: The run of :func:`run`.
+        targets: The path of each key of :data:`FILES`.
+        seed: The vibration's seed (to draw it apart in Figure 2).
+        vibration_on: Whether the run had the vibration.
+        force: Overwrite existing files.
+        progress: Shows the phases; default silent.
+    """
+    from ..results import plotting
+
+    progress = progress if progress is not None else Progress.quiet()
+    parts = {"payload $\\tau_l$": payload().torque(result.t)}
+    if vibration_on:
+        parts["vibration $\\tau_v$"] = vibration(seed).torque(result.t)
+    figures = {
+        "disturbances": lambda: plotting.disturbance(result, parts),
+        "torques": lambda: plotting.torque(result),
+        "tracking": lambda: plotting.tracking(result),
+        "errors": lambda: plotting.error(result),
+    }
+    with progress.phase("figures", total=len(figures), unit="figures") as phase:
+        for key, make in figures.items():
+            plotting.save_figure(make(), targets[key])
+            phase.advance()
+    with progress.phase("result file", total=1, unit="file"):
+        result.save(targets["result"], overwrite=force)
+    with progress.phase("animation", total=1, unit="animation") as phase:
+        result.animate(targets["animation"], force=force, progress=phase.fraction)
 
 
 def format_tables(report: dict[str, Any]) -> str:
