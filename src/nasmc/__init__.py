@@ -57,11 +57,17 @@ def __getattr__(name: str) -> object:
     """Load a submodule on first attribute access (``nasmc.paper.reference()``)."""
     if name in _MOVED_MODULES:
         return _importlib.import_module(f"{__name__}.{name}")
+    if name in _STUDY_NAMES:  # studies at scale load pandas and Dask only when used
+        return getattr(_importlib.import_module(f"{__name__}.studies.study"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+#: Names of :mod:`nasmc.studies.study` offered here: ``nasmc.study(...)`` and ``nasmc.Study``.
+_STUDY_NAMES = ("Study", "study", "load_study")
+
+
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_MOVED_MODULES))
+    return sorted(set(globals()) | set(_MOVED_MODULES) | set(_STUDY_NAMES))
 
 
 __all__ = [
@@ -99,6 +105,7 @@ __all__ = [
     "SkewReport",
     "SlidingMode",
     "SlotineLi",
+    "Study",
     "Sum",
     "URDFError",
     "UnknownNameError",
@@ -107,11 +114,13 @@ __all__ = [
     "check_skew_symmetry",
     "compute_metrics",
     "examples",
+    "load_study",
     "lyapunov_function",
     "mass_matrix_derivative",
     "point_mass_parameters",
     "scaled_inertia",
     "simulate",
+    "study",
     "torque_oscillation",
     "with_payload",
 ]
