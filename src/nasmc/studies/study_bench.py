@@ -1,0 +1,113 @@
+"""Study throughput for ``nasmc bench``: runs per second on 1 and 2 Dask workers, and a run's cost in a study.
+
+All numbers come from the same call on the same machine: a bare :func:`nasmc.simulate` of the
+study's first run (in this process, median of repeats), then the same study on a LocalCluster of
+1 and of 2 worker processes (each warmed up first, so that starting the workers, importing nasmc
+and building the robot are not counted). The overhead of a run inside a study is its share of the
+1-worker study's wall time over the bare simulate: scheduling, measuring the row and sending it back.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
+
+from .cluster import connect
+from .study import study
+from .study_definition import parse_study
+from .study_worker import base_scenario, run_one, run_scenario
+
+#: The benchmark study: the two-link preset over sampled plants, 2 s at its 10 kHz.
+BENCH_STUDY: dict[str, Any] = {
+    "name": "bench",
+    "robot": "two_link",
+    "duration": 2.0,
+    "controllers": ["adaptive_sliding_mode"],
+    "sampling": "lhs",
+    "seed": 0,
+    "factors": {"mass_scale": {"low": 0.7, "high": 1.3}, "vibration_seed": "spawn"},
+}
+
+
+def _bare_seconds(definition: dict[str, Any], repeat: int) -> float:
+    """Median wall time of a bare simulate of the study's first run [s] (no measuring, no Dask)."""
+    from ..control import CONTROLLERS
+    from ..simulation.simulator import simulate
+
+    chosen = parse_study(definition)
+    run = chosen.runs()[0]
+    scenario, gains, sensor = run_scenario(base_scenario(chosen), chosen, run)
+    seconds = []
+    for _ in range(repeat + 1):  # the first one warms up
+        controller = CONTROLLERS[run.controller](scenario.model, **gains)
+        start = time.perf_counter()
+        simulate(
+            scenario.plant,
+            controller,
+            scenario.reference,
+            scenario.duration,
+            scenario.control_rate,
+            scenario.disturbance,
+            torque_limit=scenario.torque_limit,
+            plant_changes=scenario.plant_changes,
+            sensor=sensor,
+        )
+        seconds.append(time.perf_counter() - start)
+    run_one(chosen, run)  # warm the row's code path too
+    return statistics.median(seconds[1:])
+
+
+def study_throughput(
+    runs: int = 16, duration: float = 2.0, repeat: int = 3, progress: Callable[[str], None] | None = None
+) -> dict[str, Any]:
+    """Runs per second of one study on 1 and on 2 LocalCluster workers, and a run's overhead in a study.
+
+    Args:
+        runs: Runs of the timed study.
+        duration: Simulated time of each run [s].
+        repeat: Repeats of the bare simulate (median).
+        progress: Called with a short label before each measurement.
+
+    Returns:
+        ``{"runs", "duration_s", "bare_run_s", "runs_per_second": {"1": ..., "2": ...},
+        "scaling_2_over_1", "run_in_study_s", "study_overhead"}`` (overhead: the 1-worker
+        study's seconds per run over the bare simulate's, minus 1).
+    """
+    say = progress or (lambda _: None)
+    definition = {**BENCH_STUDY, "duration": duration, "samples": runs}
+    say("bare simulate of one study run")
+    bare = _bare_seconds(definition, repeat)
+    rates: dict[str, float] = {}
+    for workers in (1, 2):
+        say(f"study of {runs} runs on {workers} worker(s)")
+        with connect(workers=workers) as runner:
+            warm = {**definition, "samples": 2 * workers, "seed": 1, "batch_size": 1}
+            study(warm, runner=runner, progress=None)  # workers import nasmc and build the robot
+            timed = {**definition, "batch_size": max(1, runs // (4 * workers))}
+            start = time.perf_counter()
+            study(timed, runner=runner, progress=None)
+            rates[str(workers)] = runs / (time.perf_counter() - start)
+    per_run = 1.0 / rates["1"]
+    return {
+        "study": "two_link preset, adaptive sliding mode, Latin hypercube over mass ±30 % and vibration seeds",
+        "runs": runs,
+        "duration_s": duration,
+        "bare_run_s": bare,
+        "runs_per_second": rates,
+        "scaling_2_over_1": rates["2"] / rates["1"],
+        "run_in_study_s": per_run,
+        "study_overhead": per_run / bare - 1.0,
+    }
+
+
+def format_throughput(report: dict[str, Any]) -> list[str]:
+    """The throughput report as lines of ``nasmc bench``'s table."""
+    rates = report["runs_per_second"]
+    return [
+        f"{'study, 1 worker [runs/s]':38s}{rates['1']:10.2f}   ({report['runs']} runs of {report['duration_s']:g} s)",
+        f"{'study, 2 workers [runs/s]':38s}{rates['2']:10.2f}   (scaling {report['scaling_2_over_1']:.2f}×)",
+        f"{'run in a study / bare simulate':38s}{1 + report['study_overhead']:10.3f}   "
+        f"({report['run_in_study_s'] * 1e3:.1f} ms vs {report['bare_run_s'] * 1e3:.1f} ms)",
+    ]
