@@ -25,7 +25,7 @@ from ..errors import NasmcError, ParameterError
 from ..model.catalog import load_example
 from ..model.robot import Robot
 from ..simulation.simulator import simulate
-from . import paper
+from . import paper, study_bench
 from .scenarios import Scenario, scenario
 
 #: The paper's Table 3 figure [µs per call], the target for the two-link controller.
@@ -163,6 +163,8 @@ def run_benchmarks(
     report["duration_s"] = duration
     report["repeat"] = repeat
     report["machine"] = describe_machine()
+    say("study throughput on 1 and 2 Dask workers")
+    report["study"] = study_bench.study_throughput(duration=min(duration, 2.0), progress=say)
     return report
 
 
@@ -184,4 +186,6 @@ def format_report(report: dict[str, Any]) -> str:
         f"{'NumPy port: paper run [× real time]':38s}{port['realtime_factor']:10.2f}",
         f"{'paper run speed-up vs NumPy port':38s}{report['speedup_vs_numpy_port']:10.2f}",
     ]
+    if "study" in report:
+        lines += study_bench.format_throughput(report["study"])
     return "\n".join(lines)
