@@ -67,6 +67,7 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--derived", action="store_true", help="derive the defaults from the robot, ignoring a preset")
     parser.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: the scenario's)")
     parser.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: the scenario's)")
+    parser.add_argument("--gains", default=None, help="a gains file (from nasmc tune) for its controller")
     parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
 
 
@@ -75,4 +76,9 @@ def scenario_from(args: argparse.Namespace) -> Scenario:
     from ..studies.scenarios import scenario
 
     robot = resolve_robot(args.robot)
-    return scenario(robot, kind=args.scenario, derived=args.derived, duration=args.duration, control_rate=args.rate)
+    chosen = scenario(robot, kind=args.scenario, derived=args.derived, duration=args.duration, control_rate=args.rate)
+    if getattr(args, "gains", None):
+        from ..studies.tuning import apply_gains
+
+        chosen = apply_gains(chosen, args.gains)
+    return chosen
