@@ -147,6 +147,23 @@ class SimulationError(NasmcError):
         super().__init__(message)
 
 
+class CallbackError(NasmcError):
+    """A reference, disturbance, sensor or controller given to :func:`nasmc.simulate` returned junk.
+
+    Junk is a value of the wrong type or shape, NaN or infinity.
+
+    Attributes:
+        source: What returned it (e.g. ``"reference MyPath.evaluate"``).
+        time: The simulated time of the first bad value [s], or None when not known.
+    """
+
+    def __init__(self, source: str, problem: str, time: float | None = None) -> None:
+        self.source = source
+        self.time = time
+        when = "" if time is None else f" at t = {time:.6g} s"
+        super().__init__(f"{source} returned {problem}{when}; it must return finite numbers of the documented shape")
+
+
 class ResultFileError(NasmcError):
     """A saved result file that is missing, corrupt or from an incompatible version."""
 

@@ -29,6 +29,8 @@ def as_array(argument: str, value: npt.ArrayLike, shape: tuple[int, ...], hint: 
         NonFiniteError: NaN or infinity.
         ParameterError: Not numbers.
     """
+    if value is None or isinstance(value, str | bytes):
+        raise ParameterError(argument, value, "expected numbers")
     try:
         array = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as error:
@@ -44,6 +46,8 @@ def finite_number(argument: str, value: object) -> float:
     """A finite real number (not a boolean), or a clear error."""
     if isinstance(value, bool | np.bool_):
         raise ParameterError(argument, value, "expected a number, not a boolean")
+    if isinstance(value, str | bytes):
+        raise ParameterError(argument, value, "expected a number, not text")
     try:
         number = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
@@ -70,6 +74,8 @@ def per_joint(argument: str, value: npt.ArrayLike, n: int) -> NDArray[np.float64
     Raises:
         DimensionError, NonFiniteError, ParameterError: With the argument and the fix.
     """
+    if value is None or isinstance(value, str | bytes):
+        raise ParameterError(argument, value, "expected a number or one number per joint")
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -77,3 +83,15 @@ def per_joint(argument: str, value: npt.ArrayLike, n: int) -> NDArray[np.float64
     if array.ndim == 0:
         array = np.full(n, float(array))
     return as_array(argument, array, (n,), hint="give one value for all joints or one per joint").copy()
+
+
+def whole_number(argument: str, value: object, minimum: int = 0) -> int:
+    """A whole number >= ``minimum`` (a count, a seed), or a clear error; not a bool, text or a fraction."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        if isinstance(value, float | np.floating) and float(value).is_integer():
+            value = int(value)
+        else:
+            raise ParameterError(argument, value, f"expected a whole number >= {minimum}")
+    if value < minimum:
+        raise ParameterError(argument, value, f"expected a whole number >= {minimum}")
+    return int(value)

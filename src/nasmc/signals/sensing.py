@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
-from ..common.validation import per_joint
+from ..common.validation import per_joint, whole_number
 from ..errors import NonFiniteError, ParameterError
 
 
@@ -40,17 +40,18 @@ class Sensor:
 
     def __post_init__(self) -> None:
         for name in ("position_noise", "velocity_noise"):
-            value = np.asarray(getattr(self, name), dtype=float)
+            value = _numbers(name, getattr(self, name))
             if not np.all(np.isfinite(value)):
                 raise NonFiniteError(name)
             if np.any(value < 0):
                 raise ParameterError(name, value.tolist(), "a standard deviation must be >= 0")
         if self.encoder_resolution is not None:
-            value = np.asarray(self.encoder_resolution, dtype=float)
+            value = _numbers("encoder_resolution", self.encoder_resolution)
             if not (np.all(np.isfinite(value)) and np.all(value > 0)):
                 raise ParameterError("encoder_resolution", value.tolist(), "use a positive step [rad], or None")
         if not isinstance(self.delay_steps, int | np.integer) or self.delay_steps < 0:
             raise ParameterError("delay_steps", self.delay_steps, "use a whole number of control periods >= 0")
+        whole_number("seed", self.seed)
 
     def noise(self, steps: int, ndof: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The noise added at each step, each of shape (steps, ndof) [rad, rad/s]."""
@@ -78,3 +79,13 @@ class Sensor:
             "delay_steps": int(self.delay_steps),
             "seed": int(self.seed),
         }
+
+
+def _numbers(name: str, value: object) -> NDArray[np.float64]:
+    """A number or an array of numbers, or a ParameterError naming the argument."""
+    if value is None or isinstance(value, str | bytes | bool):
+        raise ParameterError(name, value, "expected a number or one number per joint")
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, "expected a number or one number per joint") from None

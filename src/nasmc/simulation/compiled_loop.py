@@ -21,6 +21,7 @@ from .. import compiled
 from ..compiled.laws import compiled_arm, compiled_law
 from ..control import AdaptiveSlidingMode, ComputedTorque, PDGravity, SlidingMode, SlotineLi
 from ..control.base import Controller
+from .checks import non_finite_torque
 from .divergence import divergence_error
 
 if TYPE_CHECKING:
@@ -79,7 +80,7 @@ def run_compiled(plan: RunPlan, logs: RunLogs, progress: Callable[[float], None]
         k = diverged
         plant = plants[run.plant_index]
         q, dq = logs.q[k + 1], logs.dq[k + 1]
-        raise divergence_error(
+        raise non_finite_torque(controller, logs.tau[k], k * plan.period) or divergence_error(
             plant, controller, (k + 1) * plan.period, q, dq, plan.bound, plan.control_rate, logs.q[0]
         )
     if progress is not None:

@@ -9,7 +9,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
-from ..common.validation import positive_number
+from ..common.validation import per_joint, positive_number
 from ..control.base import Controller
 from ..errors import DimensionError, NasmcWarning, ParameterError
 from ..model.robot import Robot
@@ -96,7 +96,7 @@ def torque_limit_vector(robot: Robot, limit: npt.ArrayLike | str | None) -> NDAr
             missing = [name for name, v in zip(robot.joint_names, values, strict=True) if not np.isfinite(v)]
             raise ParameterError("torque_limit", limit, f"the URDF gives no effort limit for {', '.join(missing)}")
         return values
-    values = np.broadcast_to(np.asarray(limit, dtype=float), (robot.ndof,)).copy()
+    values = per_joint("torque_limit", limit, robot.ndof)
     if not np.all(values > 0):
         raise ParameterError("torque_limit", values.tolist(), "limits must be positive [N·m]")
     return values

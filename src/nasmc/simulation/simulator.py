@@ -24,6 +24,7 @@ from ..results.result import Result
 from ..signals.disturbances import Disturbance
 from ..signals.references import Reference
 from ..signals.sensing import Sensor
+from .checks import checked_noise, controller_step, evaluated_disturbance, evaluated_reference, non_finite_torque
 from .compiled_loop import run_compiled
 from .divergence import divergence_error
 from .inputs import (
@@ -191,9 +192,11 @@ def plan_run(
         raise ParameterError("duration", duration, f"shorter than one control period ({1 / control_rate:g} s)")
     _check_size(steps, substeps, robot.ndof, controller)
     times = np.arange(steps) / control_rate
-    q_des, dq_des, ddq_des = reference.evaluate(times)
+    q_des, dq_des, ddq_des = evaluated_reference(reference, times, robot.ndof)  # checked once (checks.py)
     plant_times = np.arange(steps * substeps) / (control_rate * substeps)
-    applied = np.zeros((steps * substeps, robot.ndof)) if disturbance is None else disturbance.torque(plant_times)
+    applied = evaluated_disturbance(disturbance, plant_times, robot.ndof)
+    if sensor is not None:
+        checked_noise(sensor, steps, robot.ndof, control_rate)
     return RunPlan(
         robot=robot,
         controller=controller,
@@ -261,6 +264,7 @@ def run_loop(plan: RunPlan, logs: RunLogs, progress: Callable[[float], None] | N
     plant = plan.robot
     integrate = rk4_step(plant, period / substeps)
     report_every = max(1, steps // 100)
+    step = controller_step(controller, plan.control_rate)  # a checked step for controllers not nasmc's
     clock = time.perf_counter
     wall_start = clock()
     for k in range(steps):
@@ -269,7 +273,7 @@ def run_loop(plan: RunPlan, logs: RunLogs, progress: Callable[[float], None] | N
         if theta_log is not None:
             theta_log[k] = controller.estimate
         start = clock()
-        tau = controller.step(measured_q, measured_dq, q_des[k], dq_des[k], ddq_des[k], period)
+        tau = step(measured_q, measured_dq, q_des[k], dq_des[k], ddq_des[k], period)
         logs.call_seconds[k] = clock() - start
         if limit is not None:
             logs.saturated += np.abs(tau) > limit
@@ -289,7 +293,9 @@ def run_loop(plan: RunPlan, logs: RunLogs, progress: Callable[[float], None] | N
                 fastest = integrate(q, dq, tau - applied[k * substeps + s], q_next, dq_next)
                 q, dq = q_next, dq_next
         if not fastest <= plan.bound:  # also catches NaN
-            raise divergence_error(plant, controller, (k + 1) * period, q, dq, plan.bound, plan.control_rate, q_log[0])
+            raise non_finite_torque(controller, tau, k * period) or divergence_error(
+                plant, controller, (k + 1) * period, q, dq, plan.bound, plan.control_rate, q_log[0]
+            )
         if progress is not None and k % report_every == 0:
             progress(k / steps)
     logs.wall_seconds = clock() - wall_start
