@@ -237,4 +237,5 @@ def test_sweep_command_writes_the_table(tmp_path, capsys) -> None:
     assert main([*argv, "--samples", "2", "--workers", "0", "--out", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["command"] == "sweep" and summary["robot"] == "two_link" and summary["runs"] == 2
+    assert summary["nasmc_version"] and summary["scenario"] == "uncertain"
     assert len(pd.read_parquet(out / "results.parquet")) == 2

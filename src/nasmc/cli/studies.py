@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 from typing import Any
 
 from ..errors import StudyError
-from .common import CONTROLLER_NAMES, add_command
+from .common import CONTROLLER_NAMES, add_command, json_report
 
 
 def add_cluster_arguments(parser: argparse.ArgumentParser) -> None:
@@ -91,19 +91,23 @@ def _run_sweep(args: argparse.Namespace) -> int:
 
     definition = sweep_definition(args)
     out = args.resume or args.out or f"sweep_{definition.robot.replace('/', '_')}"
-    result = study(
-        definition,
-        out,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        resume=args.resume is not None,
-        force=args.force,
-        keep_runs=args.keep_runs,
-        progress=None if args.json else "auto",
-    )
-    summary = {"command": "sweep", **result.summary()}
+    try:
+        result = study(
+            definition,
+            out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            resume=args.resume is not None,
+            force=args.force,
+            keep_runs=args.keep_runs,
+            progress=None if args.json else "auto",
+        )
+    except KeyboardInterrupt:
+        print(f"nasmc sweep: interrupted; finished batches are in {out}; continue with --resume {out}", file=sys.stderr)
+        return 130
     if args.json:
-        print(json.dumps(summary))
+        summary = result.summary()
+        print(json_report(args, summary.pop("robot"), summary.pop("scenario"), **summary))
         return 0
     print(format_summary(result))
     return 0
@@ -152,7 +156,8 @@ def _save(figure: Any, target: Any) -> str:
 
 def _finish(report: dict[str, Any], args: argparse.Namespace, lines: list[str]) -> int:
     if args.json:
-        print(json.dumps({key: value for key, value in report.items() if key != "values"}))
+        fields = {key: value for key, value in report.items() if key not in ("values", "command", "robot", "scenario")}
+        print(json_report(args, report.get("robot"), report.get("scenario"), **fields))
     else:
         print("\n".join(lines))
     return 0
