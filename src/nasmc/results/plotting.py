@@ -16,6 +16,7 @@ from ..common.output import atomic_write
 from ..errors import UnknownNameError
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
     from .result import Result
@@ -64,15 +65,72 @@ def error(result: Result) -> Figure:
     return figure
 
 
+#: The torque figure zooms on the steady part when the start's peak is this many times larger.
+ZOOM_RATIO = 3.0
+#: Share of the run taken as the start transient when zooming on the steady part.
+TRANSIENT_SHARE = 0.02
+#: Window of the torque's moving average drawn over it [s].
+AVERAGE_WINDOW_S = 0.01
+
+
 def torque(result: Result) -> Figure:
-    """Controller torque of every joint (the paper's Figure 3)."""
+    """Controller torque of every joint (the paper's Figure 3).
+
+    A start transient (e.g. the 243 N·m of the paper's study at t = 0) would squash the steady
+    part into a band that cannot be read: when the peak is more than :data:`ZOOM_RATIO` times
+    the steady range, each panel's axis is zoomed on the steady part and an inset shows the
+    whole run with the peak. The dark line is the 10 ms moving average of τ (its smooth part),
+    the green one τ itself (with its chattering).
+    """
     figure, axes = _figure(result.ndof, "Input torques $\\tau$")
+    average = _moving_average(result.tau, max(1, round(AVERAGE_WINDOW_S * result.control_rate)))
     for i, axis in enumerate(axes):
-        axis.plot(result.t, result.tau[:, i], color="tab:green", lw=0.4)
+        axis.plot(result.t, result.tau[:, i], color="tab:green", lw=0.4, label="$\\tau$")
+        axis.plot(result.t, average[:, i], color="0.15", lw=0.8, label=f"{1000 * AVERAGE_WINDOW_S:g} ms mean")
         axis.set_ylabel(f"{result.joint_names[i]} [N·m]")
         axis.grid(alpha=0.3)
+        steady = _steady_range(result.tau[:, i])
+        if steady is not None:
+            axis.set_ylim(*steady)
+            _peak_inset(axis, result, i)
+    axes[0].legend(loc="lower left", fontsize="small", ncol=2)
     axes[-1].set_xlabel("time [s]")
     return figure
+
+
+def _steady_range(values: NDArray[np.float64]) -> tuple[float, float] | None:
+    """Y limits that show the part after the start, or None when the start does not stand out."""
+    start = max(1, int(TRANSIENT_SHARE * len(values)))
+    rest = values[start:]
+    if rest.size < 2:
+        return None
+    low, high = np.percentile(rest, [0.1, 99.9])
+    span = max(high - low, 1e-9)
+    peak = float(np.max(np.abs(values - 0.5 * (low + high))))
+    if peak <= ZOOM_RATIO * 0.5 * span:
+        return None
+    return float(low - 0.15 * span), float(high + 0.15 * span)
+
+
+def _peak_inset(axis: Axes, result: Result, joint: int) -> None:
+    """An inset in the top right corner of ``axis`` with the whole run, its peak marked."""
+    values = result.tau[:, joint]
+    peak = int(np.argmax(np.abs(values)))
+    inset = axis.inset_axes((0.72, 0.52, 0.26, 0.42))
+    inset.plot(result.t, values, color="tab:green", lw=0.4)
+    inset.plot(result.t[peak], values[peak], "o", color="tab:red", ms=3)
+    inset.set_title(f"whole run: peak {values[peak]:.3g} N·m at t = {result.t[peak]:.3g} s", fontsize="x-small")
+    inset.tick_params(labelsize="xx-small")
+    inset.grid(alpha=0.3)
+
+
+def _moving_average(values: NDArray[np.float64], window: int) -> NDArray[np.float64]:
+    """Centred moving average over ``window`` rows (shorter at the ends), per column."""
+    if window <= 1:
+        return np.asarray(values, dtype=float)
+    kernel = np.ones(window)
+    counts = np.convolve(np.ones(len(values)), kernel, mode="same")
+    return np.column_stack([np.convolve(column, kernel, mode="same") / counts for column in np.asarray(values).T])
 
 
 def disturbance(result: Result, components: Mapping[str, NDArray[np.float64]] | None = None) -> Figure:
@@ -86,7 +144,7 @@ def disturbance(result: Result, components: Mapping[str, NDArray[np.float64]] | 
     from matplotlib.figure import Figure
 
     parts = dict(components or {})
-    parts["total τ_d"] = result.disturbance
+    parts["total $\\tau_d$"] = result.disturbance
     rows, columns = len(parts), result.ndof
     figure = Figure(figsize=(4.0 * columns + 0.5, 1.9 * rows + 0.6), layout="constrained")
     axes = figure.subplots(rows, columns, sharex=True, sharey="row", squeeze=False)
@@ -105,19 +163,51 @@ def disturbance(result: Result, components: Mapping[str, NDArray[np.float64]] | 
     return figure
 
 
+#: The parameters :func:`estimate` names in its legend: those that moved most.
+ESTIMATE_SHOWN = 8
+# Matplotlib's default colours without its grey (C7), which :func:`estimate` keeps for the rest.
+_COLOURS = ("C0", "C1", "C2", "C3", "C4", "C5", "C6", "C8", "C9")
+
+
 def estimate(result: Result) -> Figure:
-    """The parameter estimate θ̂ over time (every adapted parameter that moves)."""
-    figure, (axis,) = _figure(1, "Parameter estimate $\\hat\\theta$")
-    if result.theta_hat is not None:
-        names = result.meta.get("parameter_names") or [str(i) for i in range(result.theta_hat.shape[1])]
-        moving = np.flatnonzero(np.ptp(result.theta_hat, axis=0) > 0)
-        for index in moving:
-            axis.plot(result.t, result.theta_hat[:, index], lw=0.8, label=names[index])
-        if 0 < moving.size <= 12:
-            axis.legend(fontsize="small", ncol=2)
-    axis.set_xlabel("time [s]")
-    axis.grid(alpha=0.3)
+    """The parameter estimate θ̂ over time: how far each parameter moved from θ̂(0).
+
+    The top panel draws θ̂_i(t) − θ̂_i(0) for every adapted parameter: the
+    :data:`ESTIMATE_SHOWN` that moved most (largest |θ̂_i(t) − θ̂_i(0)|) in colour and named in
+    the legend, the others thin and grey. The bottom panel is the size of
+    the whole change, ‖θ̂(t) − θ̂(0)‖, which mixes units (kg, kg·m, kg·m²) and shows when the
+    adaptation is busy and when it rests.
+    """
+    figure, (change_axis, norm_axis) = _figure(2, "Parameter estimate $\\hat\\theta$: change from $\\hat\\theta(0)$")
+    if result.theta_hat is not None and result.theta_hat.shape[1] > 0:
+        theta = result.theta_hat
+        change = theta - theta[0]
+        names = result.meta.get("parameter_names") or [str(i) for i in range(theta.shape[1])]
+        moved = np.abs(change).max(axis=0)
+        order = [int(i) for i in np.argsort(-moved, kind="stable") if moved[i] > 0]
+        shown = order[:ESTIMATE_SHOWN]
+        for index in order[ESTIMATE_SHOWN:]:
+            change_axis.plot(result.t, change[:, index], color="0.75", lw=0.5, zorder=1)
+        for number, index in enumerate(shown):
+            label = f"$\\hat\\theta_{{{index}}}$ {_short(names[index])}"
+            change_axis.plot(result.t, change[:, index], color=_COLOURS[number], lw=1.0, label=label, zorder=2)
+        if shown:
+            rest = len(order) - len(shown)
+            title = f"the {len(shown)} that moved most" + (f" (grey: {rest} more)" if rest else "")
+            change_axis.legend(fontsize="x-small", ncol=2, title=title, title_fontsize="x-small", loc="best")
+        norm_axis.plot(result.t, np.linalg.norm(change, axis=1), color="0.2", lw=1.0)
+    change_axis.set_ylabel("$\\hat\\theta_i(t) - \\hat\\theta_i(0)$\n[kg, kg·m, kg·m²]")
+    norm_axis.set_ylabel("$\\|\\hat\\theta(t) - \\hat\\theta(0)\\|$")
+    norm_axis.set_xlabel("time [s]")
+    for axis in (change_axis, norm_axis):
+        axis.grid(alpha=0.3)
     return figure
+
+
+def _short(name: str, length: int = 28) -> str:
+    """A parameter's name cut to ``length`` characters (base parameters are long combinations)."""
+    name = name.replace("$", "")
+    return name if len(name) <= length else name[: length - 1] + "…"
 
 
 def plot(result: Result, kind: str = "tracking", **options: object) -> Figure:

@@ -1,0 +1,90 @@
+"""The figures read at a glance: the torque's steady part zoomed beside its start, θ̂ labelled, no raw underscores."""
+
+from __future__ import annotations
+
+from functools import cache
+
+import numpy as np
+
+import nasmc
+from nasmc import paper
+from nasmc.results import plotting
+
+
+@cache
+def paper_run() -> nasmc.Result:
+    """Half a second of the paper's study: a 243 N·m peak at t = 0, then a few N·m."""
+    return paper.run(duration=0.5)
+
+
+def texts(figure) -> list[str]:
+    found = [figure._suptitle.get_text()] if figure._suptitle is not None else []
+    for axis in figure.axes:
+        found += [axis.get_ylabel(), axis.get_xlabel(), axis.get_title()]
+        legend = axis.get_legend()
+        if legend is not None:
+            found += [text.get_text() for text in legend.get_texts()]
+    return [text for text in found if text]
+
+
+def test_the_torque_axis_is_zoomed_on_the_steady_part_and_an_inset_shows_the_peak():
+    result = paper_run()
+    figure = plotting.torque(result)
+    main_axes = [axis for axis in figure.axes if axis.get_ylabel()]
+    assert len(main_axes) == 2
+    for joint, axis in enumerate(main_axes):
+        low, high = axis.get_ylim()
+        steady = result.tau[len(result.t) // 50 :, joint]
+        peak = np.abs(result.tau[:, joint]).max()
+        assert high < 0.5 * peak  # the spike is cut off here ...
+        assert np.mean((steady >= low) & (steady <= high)) > 0.99  # ... and the steady part fits
+        (inset,) = axis.child_axes
+        assert inset.get_ylim()[1] >= peak  # ... and the inset shows it
+        assert "peak" in inset.get_title()
+
+
+def test_no_zoom_without_a_start_transient():
+    result = paper_run()
+    calm = result.tau.copy()
+    calm[: len(calm) // 10] = calm[len(calm) // 2]  # no spike at the start
+    figure = plotting.torque(_with_tau(result, calm))
+    assert all(not axis.child_axes for axis in figure.axes)
+
+
+def _with_tau(result: nasmc.Result, tau: np.ndarray) -> nasmc.Result:
+    import copy
+
+    changed = copy.copy(result)
+    object.__setattr__(changed, "tau", tau)
+    return changed
+
+
+def test_the_estimate_names_the_parameters_that_moved_most_and_labels_its_axes():
+    result = paper_run()
+    figure = plotting.estimate(result)
+    change_axis, norm_axis = figure.axes
+    assert change_axis.get_ylabel() and norm_axis.get_ylabel()
+    labels = [text.get_text() for text in change_axis.get_legend().get_texts()]
+    assert 0 < len(labels) <= plotting.ESTIMATE_SHOWN
+    moved = np.abs(result.theta_hat - result.theta_hat[0]).max(axis=0)
+    top = int(np.argmax(moved))
+    assert labels[0].startswith(f"$\\hat\\theta_{{{top}}}$")
+    np.testing.assert_allclose(
+        norm_axis.lines[0].get_ydata()[-1], np.linalg.norm(result.theta_hat[-1] - result.theta_hat[0])
+    )
+
+
+def test_labels_use_mathtext_not_raw_underscores():
+    result = paper_run()
+    parts = {"payload $\\tau_l$": paper.payload().torque(result.t)}
+    figures = [
+        plotting.disturbance(result, parts),
+        plotting.torque(result),
+        plotting.estimate(result),
+        plotting.tracking(result),
+        plotting.error(result),
+    ]
+    for figure in figures:
+        for text in texts(figure):
+            outside_math = "".join(text.split("$")[::2])
+            assert "τ_" not in outside_math and "θ_" not in outside_math, text
