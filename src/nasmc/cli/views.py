@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from ..errors import ParameterError
 from ..model.catalog import resolve_robot
 from .common import add_command
 
@@ -28,6 +29,10 @@ def _run_animate(args: argparse.Namespace) -> int:
     options = {"fps": args.fps, "robot": resolve_robot(args.robot) if args.robot else None}
     if args.out is not None or not args.live:
         out = Path(args.out) if args.out is not None else Path(args.result).with_suffix(".html")
+        if out.resolve() == Path(args.result).resolve():
+            raise ParameterError(
+                "--out", str(out), "is the result file itself; the animation is an .html file beside it"
+            )
         print(animation.animate(result, out, force=args.force, **options))
     if args.live:
         with animation.serve(result, **options) as viewer:

@@ -12,13 +12,14 @@ Errata and choices (see docs/reproduction.md):
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..common.output import check_writable
+from ..common.output import output_folder
 from ..common.progress import Progress
 from ..control import AdaptiveSlidingMode
 from ..model.catalog import load_example
@@ -188,17 +189,25 @@ def reproduce(
 
     Raises:
         nasmc.errors.OutputExistsError: ``out`` holds an earlier run and ``force`` is false.
+        nasmc.errors.OutputError: ``out`` cannot be written (checked before the run); the folder is
+            complete or absent, also after Ctrl-C, SIGTERM or a full disk.
+        nasmc.errors.ParameterError: A duration shorter than the three steps the metrics need.
     """
+    from .compare import check_run_length  # compare's scenarios import this module
+
     progress = progress if progress is not None else Progress.quiet()
-    targets = {}
-    if out is not None:
-        targets = {key: Path(out) / name for key, name in FILES.items()}
-        check_writable(list(targets.values()), force)
     duration = float(run_options.get("duration", DURATION))
-    with progress.phase("simulate", total=duration, unit="s simulated") as phase:
-        result = run(seed=seed, vibration=vibration_on, progress=phase.fraction, **run_options)
-    if targets:
-        write_files(result, targets, seed=seed, vibration_on=vibration_on, force=force, progress=progress)
+    check_run_length(duration, float(run_options.get("control_rate", CONTROL_RATE)))
+    targets: dict[str, Path] = {}
+    with contextlib.ExitStack() as stack:
+        if out is not None:  # checked and claimed before the run; built beside out, moved into place last
+            folder = stack.enter_context(output_folder(out, force, FILES.values()))
+            targets = {key: folder.final(name) for key, name in FILES.items()}
+        with progress.phase("simulate", total=duration, unit="s simulated") as phase:
+            result = run(seed=seed, vibration=vibration_on, progress=phase.fraction, **run_options)
+        if targets:
+            building = {key: folder.file(name) for key, name in FILES.items()}
+            write_files(result, building, seed=seed, vibration_on=vibration_on, progress=progress)
     timing = result.meta["timing"]
     return {
         "metrics": result.metrics().to_dict(),

@@ -27,11 +27,11 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy.typing as npt
 
-from ...common.output import atomic_write, check_writable
+from ...common.output import atomic_write, check_file_target, claim
 from ...model.robot import Robot
 from .page import legend, repack, scene_commands
 from .plan import CAMERA_DIRECTION, FPS_RANGE, Scene, decimate, plan, robot_for
@@ -130,19 +130,45 @@ def animate(
         UnknownNameError: ``end_effector`` is not a frame of the robot.
         AnimationError: meshcat's server could not be started or did not answer.
     """
-    path = Path(path)
-    check_writable([path], force)
+    path = check_file_target(path, force)  # before any work: a folder, a device, a full disk, an existing file
+    with claim(path):  # another process animating to the same file stops at once
+        return _write_animation(
+            result,
+            path,
+            force=force,
+            progress=progress,
+            options={"fps": fps, "ghost": ghost, "paths": paths, "grid": grid, "mesh_files": mesh_files},
+            robot=robot,
+            end_effector=end_effector,
+            camera=camera,
+            compress=compress,
+        )
+
+
+def _write_animation(
+    result: Result,
+    path: Path,
+    *,
+    force: bool,
+    progress: Callable[[float], None] | None,
+    options: dict[str, Any],
+    robot: Robot | None,
+    end_effector: str | None,
+    camera: npt.ArrayLike | None,
+    compress: bool,
+) -> Path:
+    """:func:`animate` once its output is checked and claimed."""
+    fps, ghost, paths = options["fps"], options["ghost"], options["paths"]
     say = progress if progress is not None else (lambda fraction: None)
     robot = robot if robot is not None else robot_for(result)
     scene = plan(result, robot, fps=fps, end_effector=end_effector, camera=camera)
     say(0.1)
     with meshcat_server() as (visualizer, _):
-        options = {"fps": fps, "ghost": ghost, "paths": paths, "grid": grid, "mesh_files": mesh_files}
         build(visualizer, robot, scene, progress=lambda fraction: say(0.1 + 0.7 * fraction), **options)
         html = visualizer.static_html()  # the page with the whole scene, from the server
     say(0.9)
     page = repack(html, scene, compress=compress, ghost=ghost, paths=paths)
-    atomic_write(path, lambda handle: handle.write(page))
+    atomic_write(path, lambda handle: handle.write(page), exclusive=not force)
     say(1.0)
     return path
 
