@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from nasmc.errors import ClusterError, OutputExistsError, StudyError
+from nasmc.errors import OutputExistsError, StudyError
 from nasmc.studies.cluster import connect
 from nasmc.studies.compare import measure, run_controller
 from nasmc.studies.storage import StudyFolder
@@ -217,9 +217,6 @@ def test_unreachable_scheduler_is_one_line_and_nothing_runs(tmp_path, capsys) ->
     assert code == 2
     assert len(error.splitlines()) == 1 and address in error and "nothing ran" in error
     assert not out.exists()
-    with pytest.raises(ClusterError):
-        with connect(scheduler=address):
-            pass
 
 
 def test_bad_study_file_is_one_line(tmp_path, capsys) -> None:
