@@ -154,7 +154,14 @@ class Robot:
             raise ParameterError("gravity", gravity, "it is a magnitude along -z; pass a value >= 0")
         model, visual_model, dirs = load_urdf_model(path, package_dirs)
         structure = _structure(path, tip)
+        if isinstance(locked_joints, str):  # one joint's name, not its letters
+            locked_joints = (locked_joints,)
+        if not isinstance(locked_joints, Mapping | Iterable) or isinstance(locked_joints, bytes):
+            raise ParameterError("locked_joints", locked_joints, "give joint names (a list) or {name: position}")
         positions = dict(locked_joints) if isinstance(locked_joints, Mapping) else dict.fromkeys(locked_joints, 0.0)
+        for joint in positions:
+            if not isinstance(joint, str):
+                raise ParameterError("locked_joints", joint, "joint names are text")
         mimic = mimic_joints(path)
         if mimic:
             positions = mimic_positions(mimic, positions)

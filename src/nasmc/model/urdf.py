@@ -16,6 +16,7 @@ import importlib.metadata
 import math
 import os
 import re
+import stat
 import sys
 import tempfile
 import threading
@@ -107,9 +108,7 @@ def load_urdf_model(
             locking joints, with :func:`check_model`.)
         ModelError: The file describes a floating or planar joint.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise URDFError(path, "no such file", fix="check the path (an example robot is loaded with Robot.example)")
+    path = urdf_file(path)
     check_urdf(path)
     with _captured_stderr() as log:
         try:
@@ -147,6 +146,28 @@ def load_urdf_model(
         )
         visual_model = None
     return model, visual_model, tuple(dirs)
+
+
+def urdf_file(path: object) -> Path:
+    """The path of an existing regular file, or a URDFError that says what is there instead.
+
+    Raises:
+        URDFError: Not a path (None, bytes, a number), no such file, a folder, a device or a pipe.
+    """
+    if isinstance(path, bytes) or not isinstance(path, str | os.PathLike) or not str(path).strip():
+        raise URDFError(repr(path), "not a path to a URDF file", fix="pass the file's path as a str or pathlib.Path")
+    path = Path(path)
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        fix = "check the path (an example robot is loaded with Robot.example)"
+        raise URDFError(path, "no such file", fix=fix) from None
+    if stat.S_ISDIR(mode):
+        raise URDFError(path, "is a folder, not a URDF file", fix="give the path of the .urdf file inside it")
+    if not stat.S_ISREG(mode):
+        what = "a named pipe (FIFO)" if stat.S_ISFIFO(mode) else "a device" if stat.S_ISCHR(mode) else "a special file"
+        raise URDFError(path, f"is {what}, not a URDF file", fix="give the path of a .urdf file")
+    return path
 
 
 def check_model(model: pin.Model, path: str | Path) -> None:
