@@ -57,7 +57,7 @@ def test_console_script_runs_in_a_subprocess():
 
 def test_examples_lists_the_robots(capsys):
     assert main(["examples", "--json"]) == 0
-    assert {"two_link", "ur5", "panda"} <= set(json.loads(capsys.readouterr().out))
+    assert {"two_link", "ur5", "panda"} <= set(json.loads(capsys.readouterr().out)["examples"])
 
 
 def test_strict_turns_nasmc_warnings_into_one_line_errors(tmp_path, capsys):

@@ -82,9 +82,14 @@ def test_report_table_has_a_row_per_fault():
             },
         ],
     }
-    table = robustness.format_report(report)
-    assert "| none | yes | 0.100 |" in table
-    assert "| bad | NO | — |" in table
+    markdown = robustness.format_report(report, markdown=True)
+    assert "| none | yes | 0.100 |" in markdown
+    assert "| bad | NO | — |" in markdown
+    table = robustness.format_report(report)  # for a terminal: aligned columns, no Markdown
+    assert "|" not in table.replace("max |Δq|", "").replace("peak |τ|", "")
+    rows = {line.split()[0]: line.split()[1] for line in table.splitlines() if line.startswith(("none ", "bad "))}
+    assert rows == {"none": "yes", "bad": "NO"}
+    assert "Tracking held" not in table  # the verdict's definition does not read as a claim
 
 
 def test_robustness_json_from_the_command_line(capsys):

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 
-from .common import add_command
+from .common import add_command, json_report, progress_for
 
 
 def _add_bench(parser: argparse.ArgumentParser) -> None:
@@ -19,14 +17,14 @@ def _add_bench(parser: argparse.ArgumentParser) -> None:
 def _run_bench(args: argparse.Namespace) -> int:
     from ..studies import bench
 
-    show = not args.json and sys.stderr.isatty()
     report = bench.run_benchmarks(
-        duration=args.duration,
-        repeat=args.repeat,
-        calls=args.calls,
-        progress=(lambda label: print(f"measuring {label} ...", file=sys.stderr)) if show else None,
+        duration=args.duration, repeat=args.repeat, calls=args.calls, progress=progress_for(args)
     )
-    print(json.dumps(report) if args.json else bench.format_report(report))
+    if args.json:
+        scenarios = "the paper's study at 10 kHz; the panda's nominal preset at 1 kHz"
+        print(json_report(args, ["two_link", "ur5", "panda"], scenarios, **report))
+    else:
+        print(bench.format_report(report))
     return 0
 
 

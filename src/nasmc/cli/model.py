@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from ..model.catalog import EXAMPLES, examples, resolve_robot
 from ..model.skew import check_skew_symmetry
-from .common import add_command
+from .common import add_command, json_report
 
 
 def _add_check_skew(parser: argparse.ArgumentParser) -> None:
@@ -22,7 +21,7 @@ def _run_check_skew(args: argparse.Namespace) -> int:
     robot = resolve_robot(args.robot)
     report = check_skew_symmetry(robot, samples=args.samples, seed=args.seed, tolerance=args.tolerance)
     if args.json:
-        print(json.dumps(report.to_dict()))
+        print(json_report(args, robot.name, None, seed=args.seed, **report.to_dict()))
     else:
         verdict = "holds" if report.ok else "DOES NOT hold"
         print(f"Property 1 (Ṁ − 2C skew-symmetric) {verdict} for {robot.name} ({robot.ndof} DOF)")
@@ -39,7 +38,8 @@ def _add_examples(parser: argparse.ArgumentParser) -> None:
 
 def _run_examples(args: argparse.Namespace) -> int:
     if args.json:
-        print(json.dumps(examples()))
+        described = {name: EXAMPLES[name].description for name in examples()}
+        print(json_report(args, None, None, examples=examples(), descriptions=described))
     else:
         for name in examples():
             print(f"{name:10s} {EXAMPLES[name].description}")

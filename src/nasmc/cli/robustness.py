@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 
 from ..model.catalog import resolve_robot
-from .common import add_command
+from .common import add_command, json_report, progress_for
 
 
 def _add_robustness(parser: argparse.ArgumentParser) -> None:
@@ -20,14 +18,17 @@ def _add_robustness(parser: argparse.ArgumentParser) -> None:
 def _run_robustness(args: argparse.Namespace) -> int:
     from ..studies import robustness
 
-    show = not args.json and sys.stderr.isatty()
     report = robustness.robustness_report(
         resolve_robot(args.robot),
         duration=args.duration,
-        progress=(lambda name: print(f"running: {name} ...", file=sys.stderr)) if show else None,
+        progress=progress_for(args),
         long_run=args.long_run,
     )
-    print(json.dumps(report) if args.json else robustness.format_report(report))
+    if args.json:
+        robot = report.pop("robot")
+        print(json_report(args, robot, report["baseline"], **report))
+    else:
+        print(robustness.format_report(report))
     return 0
 
 

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from .. import compiled as compiled_core
+from ..common.progress import Phase, Progress
 from ..errors import NasmcError, ParameterError
 from ..model.catalog import load_example
 from ..model.robot import Robot
@@ -77,12 +78,14 @@ def controller_us_per_call(controller: Any, robot: Robot, calls: int = 20_000, s
     return statistics.median(medians)
 
 
-def _median_seconds(run: Callable[[], Any], repeat: int) -> float:
+def _median_seconds(run: Callable[[], Any], repeat: int, phase: Phase | None = None) -> float:
     seconds = []
     for _ in range(repeat):
         start = time.perf_counter()
         run()
         seconds.append(time.perf_counter() - start)
+        if phase is not None:
+            phase.advance()
     return statistics.median(seconds)
 
 
@@ -109,7 +112,7 @@ def run_benchmarks(
     duration: float = paper.DURATION,
     repeat: int = 3,
     calls: int = 20_000,
-    progress: Callable[[str], None] | None = None,
+    progress: Progress | None = None,
 ) -> dict[str, Any]:
     """Measure everything ``nasmc bench`` reports.
 
@@ -117,7 +120,7 @@ def run_benchmarks(
         duration: Simulated time of the whole-run benchmarks [s] (20 s is the paper's).
         repeat: Repeats of each whole run; the median is reported.
         calls: Controller calls per controller measurement.
-        progress: Called with a short label before each measurement.
+        progress: Shows one phase per measurement; default silent.
 
     Returns:
         The JSON-ready report (see the README's table for the keys).
@@ -126,35 +129,32 @@ def run_benchmarks(
         raise ParameterError(
             "duration/repeat/calls", (duration, repeat, calls), "use duration > 0, repeat >= 1 and calls >= 1000"
         )
-    say = progress or (lambda _: None)
+    progress = progress if progress is not None else Progress.quiet()
     report: dict[str, Any] = {"controller_us": {}, "realtime_factor": {}}
-    for name in ("two_link", "ur5", "panda"):
-        say(f"controller on {name}")
-        robot = load_example(name)
-        controller = paper.controller(robot) if name == "two_link" else preset(robot).controller(ADAPTIVE)
-        report["controller_us"][name] = controller_us_per_call(controller, robot, calls)
-
-    say(f"paper run ({duration:g} s at 10 kHz)")
-    paper.run(duration=min(duration, 0.1))  # warm-up
-    nasmc_seconds = _median_seconds(lambda: paper.run(duration=duration), repeat)
+    with progress.phase("controller calls", total=3, unit="robots") as phase:
+        for name in ("two_link", "ur5", "panda"):
+            robot = load_example(name)
+            controller = paper.controller(robot) if name == "two_link" else preset(robot).controller(ADAPTIVE)
+            report["controller_us"][name] = controller_us_per_call(controller, robot, calls)
+            phase.advance()
+    with progress.phase(f"paper run, {duration:g} s at 10 kHz", total=repeat, unit="runs") as phase:
+        paper.run(duration=min(duration, 0.1))  # warm-up
+        nasmc_seconds = _median_seconds(lambda: paper.run(duration=duration), repeat, phase)
     report["realtime_factor"]["paper"] = duration / nasmc_seconds
-
-    say(f"panda run ({duration:g} s at 1 kHz)")
     panda = preset(load_example("panda"))
 
     def panda_run() -> Any:
         return simulate(panda.plant, panda.controller(ADAPTIVE), panda.reference, duration, 1000.0)
 
-    panda_seconds = _median_seconds(panda_run, repeat)
+    with progress.phase(f"panda run, {duration:g} s at 1 kHz", total=repeat, unit="runs") as phase:
+        panda_seconds = _median_seconds(panda_run, repeat, phase)
     report["realtime_factor"]["panda_1khz"] = duration / panda_seconds
-
-    say(f"NumPy port of the paper run ({duration:g} s at 10 kHz)")
-    port = numpy_port()
-    steps = round(duration * paper.CONTROL_RATE)
-    disturbance = paper.disturbance(0).torque(np.arange(steps) / paper.CONTROL_RATE)
-    port_controller = port.Controller(np.zeros(5))
-    port_us = controller_us_per_call(port_controller, load_example("two_link"), calls)
-    port_seconds = _median_seconds(lambda: port.simulate(duration, paper.CONTROL_RATE, disturbance), repeat)
+    with progress.phase(f"NumPy port, {duration:g} s at 10 kHz", total=repeat, unit="runs") as phase:
+        port = numpy_port()
+        steps = round(duration * paper.CONTROL_RATE)
+        disturbance = paper.disturbance(0).torque(np.arange(steps) / paper.CONTROL_RATE)
+        port_us = controller_us_per_call(port.Controller(np.zeros(5)), load_example("two_link"), calls)
+        port_seconds = _median_seconds(lambda: port.simulate(duration, paper.CONTROL_RATE, disturbance), repeat, phase)
     report["numpy_port"] = {"controller_us": port_us, "realtime_factor": duration / port_seconds}
     report["speedup_vs_numpy_port"] = port_seconds / nasmc_seconds
     report["controller_speedup_vs_numpy_port"] = port_us / report["controller_us"]["two_link"]
@@ -163,8 +163,6 @@ def run_benchmarks(
     report["duration_s"] = duration
     report["repeat"] = repeat
     report["machine"] = describe_machine()
-    say("study throughput on 1 and 2 Dask workers")
-    report["study"] = study_bench.study_throughput(duration=min(duration, 2.0), progress=say)
     return report
 
 
@@ -175,7 +173,7 @@ def format_report(report: dict[str, Any]) -> str:
     port = report["numpy_port"]
     lines = [
         f"Machine: {report['machine']}",
-        f"Medians of {report['repeat']} runs of {report['duration_s']:g} s simulated; controller: median µs per call.",
+        f"Whole runs: {_runs_text(report['repeat'], report['duration_s'])}; controller: median µs per call.",
         "",
         f"{'controller, two_link [µs/call]':38s}{controller['two_link']:10.2f}   (paper: {PAPER_US_PER_CALL} µs)",
         f"{'controller, ur5 [µs/call]':38s}{controller['ur5']:10.2f}",
@@ -189,3 +187,10 @@ def format_report(report: dict[str, Any]) -> str:
     if "study" in report:
         lines += study_bench.format_throughput(report["study"])
     return "\n".join(lines)
+
+
+def _runs_text(repeat: int, duration: float) -> str:
+    """``"the median of 3 runs of 20 s simulated"``, or ``"one run of 20 s simulated"``."""
+    if repeat == 1:
+        return f"one run of {duration:g} s simulated (no median: pass --repeat 3 or more)"
+    return f"the median of {repeat} runs of {duration:g} s simulated each"

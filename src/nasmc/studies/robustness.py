@@ -8,12 +8,14 @@ below :data:`ERROR_BOUND_DEG`.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from ..common.progress import Progress
 from ..control import CONTROLLERS
 from ..errors import SimulationError
 from ..model.robot import Robot
@@ -186,8 +188,8 @@ def faults(base: Baseline, long_run: float = LONG_RUN_S) -> list[Fault]:
     ]
 
 
-def run_fault(base: Baseline, fault: Fault) -> FaultOutcome:
-    """Run the baseline with one fault and judge it."""
+def run_fault(base: Baseline, fault: Fault, progress: Callable[[float], None] | None = None) -> FaultOutcome:
+    """Run the baseline with one fault and judge it (``progress``: as for :func:`nasmc.simulate`)."""
     options = {"robot": base.model, **base.options, **fault.options}
     robot = options.pop("robot")
     reference = options.pop("reference")
@@ -195,7 +197,7 @@ def run_fault(base: Baseline, fault: Fault) -> FaultOutcome:
     rate = options.pop("control_rate")
     try:
         controller = base.make_controller(**fault.controller_options)
-        result = simulate(robot, controller, reference, duration, rate, **options)
+        result = simulate(robot, controller, reference, duration, rate, progress=progress, **options)
     except SimulationError as error:
         return FaultOutcome(fault, False, None, None, None, f"diverged: {error}")
     metrics = result.metrics()
@@ -229,7 +231,7 @@ def _note(result: Result, plant: Robot) -> str:
 def robustness_report(
     robot: Robot,
     duration: float | None = None,
-    progress: Callable[[str], None] | None = None,
+    progress: Progress | None = None,
     long_run: float = LONG_RUN_S,
 ) -> dict[str, Any]:
     """Every fault on one robot.
@@ -237,26 +239,69 @@ def robustness_report(
     Args:
         robot: The robot.
         duration: Simulated time of each run but the long one [s]; default the baseline's.
-        progress: Called with each fault's name before it runs.
+        progress: Shows one phase per fault (``fault 3/10: one-sample delay``); default silent.
         long_run: Length of the long run [s].
 
     Returns:
         ``{"robot", "baseline", "bound_deg", "faults": [FaultOutcome.to_dict(), ...]}``.
     """
+    progress = progress if progress is not None else Progress.quiet()
     base = baseline(robot, duration)
     outcomes = []
-    for fault in faults(base, long_run):
-        if progress is not None:
-            progress(fault.name)
-        outcomes.append(run_fault(base, fault).to_dict())
+    tried = faults(base, long_run)
+    for number, fault in enumerate(tried, 1):
+        length = float(fault.options.get("duration", base.options["duration"]))
+        with progress.phase(f"fault {number}/{len(tried)}: {fault.name}", total=length, unit="s simulated") as phase:
+            outcomes.append(run_fault(base, fault, phase.fraction).to_dict())
     return {"robot": robot.name, "baseline": base.name, "bound_deg": ERROR_BOUND_DEG, "faults": outcomes}
 
 
-def format_report(report: dict[str, Any]) -> str:
-    """The report as a Markdown table."""
+def format_report(report: dict[str, Any], markdown: bool = False) -> str:
+    """The report as a text table for a terminal (or, with ``markdown``, a Markdown table for docs).
+
+    Each fault is one row (held, max |Δq|, rms Δq and peak |τ| per joint, joints separated by
+    "/"), with what else was seen on the line below it; then what each fault was.
+    """
+    if markdown:
+        return _format_markdown(report)
+
+    def cells(values: list[float] | None, digits: int) -> str:
+        return "—" if values is None else " / ".join(f"{v:.{digits}f}" for v in values)
+
+    rows = [
+        (
+            row["fault"],
+            "yes" if row["held"] else "NO",
+            cells(row["err_max_deg"], 3),
+            cells(row["err_rms_deg"], 3),
+            cells(row["tau_peak_nm"], 1),
+            row["note"],
+        )
+        for row in report["faults"]
+    ]
+    header = ("fault", "held", "max |Δq| [deg]", "rms Δq [deg]", "peak |τ| [N·m]")
+    widths = [max(len(header[i]), *(len(row[i]) for row in rows)) for i in range(5)]
     lines = [
         f"Robot: {report['robot']}. Baseline: {report['baseline']}.",
-        f"Tracking held: no divergence and max |Δq| < {report['bound_deg']:g}° on every joint.",
+        f"held = the run did not diverge and max |Δq| stayed below {report['bound_deg']:g}° on every joint.",
+        "",
+        "  ".join(f"{text:<{width}s}" for text, width in zip(header, widths, strict=True)),
+        "  ".join("-" * width for width in widths),
+    ]
+    for row in rows:
+        lines.append("  ".join(f"{text:<{width}s}" for text, width in zip(row[:5], widths, strict=True)).rstrip())
+        if row[5]:
+            lines.append(textwrap.fill(row[5], 110, initial_indent="    ", subsequent_indent="    "))
+    lines += ["", "The faults:"]
+    lines += [f"  {row['fault']}: {row['description']}" for row in report["faults"]]
+    return "\n".join(lines)
+
+
+def _format_markdown(report: dict[str, Any]) -> str:
+    """The report as a Markdown table (for docs/robustness.md)."""
+    lines = [
+        f"Robot: {report['robot']}. Baseline: {report['baseline']}.",
+        f"held = no divergence and max |Δq| < {report['bound_deg']:g}° on every joint.",
         "",
         "| fault | held | max \\|Δq\\| [deg] | rms Δq [deg] | peak \\|τ\\| [N·m] | note |",
         "|---|---|---|---|---|---|",
