@@ -1,0 +1,21 @@
+# nasmc's compiled core used from C++ without Python: the paper's controller on robots/two_link.urdf.
+#
+#   cmake -S examples/cpp -B build/example -DCMAKE_PREFIX_PATH="$(python -m cmeel cmake)"
+#   cmake --build build/example
+#   build/example/paper_run robots/two_link.urdf
+#
+# CMAKE_PREFIX_PATH is the `pin` wheel's cmeel prefix (Pinocchio, Boost, urdfdom), with the
+# packages cmeel-eigen and cmeel-urdfdom-headers installed into the same environment.
+cmake_minimum_required(VERSION 3.18)
+project(nasmc_paper_run LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(pinocchio REQUIRED CONFIG)
+add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../../cpp nasmc_core)
+
+add_executable(paper_run paper_run.cpp)
+# The core and Pinocchio only; pinocchio_parsers brings the URDF parser (urdfdom).
+target_link_libraries(paper_run PRIVATE nasmc_core pinocchio::pinocchio_parsers)
