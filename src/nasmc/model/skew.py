@@ -13,10 +13,18 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from ..common.validation import positive_number, whole_number
 from ..errors import ParameterError
 
 if TYPE_CHECKING:
     from .robot import Robot
+
+
+#: The absolute floor of the relative test, as a fraction of ‖M(q)‖ · max(1, ‖dq‖): a thousandth of
+#: the size Ṁ has on an arm whose inertia changes with q, and 10⁸ times the rounding noise of the
+#: finite differences (ε / h ≈ 1e-11 of that size). Without it an arm whose Ṁ and C are only noise
+#: (a constant mass matrix) would fail with a relative error of order 1.
+ABSOLUTE_FLOOR = 1e-3
 
 
 @dataclass(frozen=True)
@@ -25,7 +33,8 @@ class SkewReport:
 
     Attributes:
         ok: True when the worst relative asymmetry is below the tolerance.
-        max_rel_error: Worst ‖N + Nᵀ‖ / (‖Ṁ‖ + 2‖C‖) over the samples, N = Ṁ − 2C (Frobenius).
+        max_rel_error: Worst ‖N + Nᵀ‖ / (‖Ṁ‖ + 2‖C‖ + floor) over the samples, N = Ṁ − 2C
+            (Frobenius), floor = :data:`ABSOLUTE_FLOOR` · ‖M‖ · max(1, ‖dq‖).
         max_quadratic_form: Worst |xᵀ N x| over the samples, for random unit x [N·m·s].
         samples: Number of random states checked.
         tolerance: The relative tolerance used.
@@ -86,10 +95,15 @@ def check_skew_symmetry(
     Returns:
         The report.
     """
-    if samples < 1:
-        raise ParameterError("samples", samples, "check at least one state")
-    if not tolerance > 0:
-        raise ParameterError("tolerance", tolerance, "use a positive relative tolerance, e.g. 1e-6")
+    from .robot import Robot
+
+    if not isinstance(robot, Robot):
+        raise ParameterError("robot", type(robot).__name__, "pass a nasmc.Robot (e.g. Robot.example('two_link'))")
+    samples = whole_number("samples", samples, minimum=1)
+    seed = whole_number("seed", seed)
+    tolerance = positive_number("tolerance", tolerance)
+    if coriolis is not None and not callable(coriolis):
+        raise ParameterError("coriolis", type(coriolis).__name__, "pass a function C(q, dq) or None")
     coriolis = robot.coriolis_matrix if coriolis is None else coriolis
     rng = np.random.default_rng(seed)
     worst_relative = 0.0
@@ -98,8 +112,11 @@ def check_skew_symmetry(
         q, dq, _ = robot.random_state(rng)
         m_dot = mass_matrix_derivative(robot, q, dq)
         c_matrix = np.asarray(coriolis(q, dq), dtype=float)
+        if c_matrix.shape != m_dot.shape:
+            raise ParameterError("coriolis", c_matrix.shape, f"C(q, dq) must return a {robot.ndof}×{robot.ndof} matrix")
         n_matrix = m_dot - 2.0 * c_matrix
-        scale = np.linalg.norm(m_dot) + 2.0 * np.linalg.norm(c_matrix)
+        floor = ABSOLUTE_FLOOR * np.linalg.norm(robot.mass_matrix(q)) * max(1.0, float(np.linalg.norm(dq)))
+        scale = np.linalg.norm(m_dot) + 2.0 * np.linalg.norm(c_matrix) + floor
         relative = np.linalg.norm(n_matrix + n_matrix.T) / max(scale, 1e-300)
         x = rng.standard_normal(robot.ndof)
         x /= np.linalg.norm(x)
