@@ -31,9 +31,9 @@ import pytest
 
 import nasmc
 from nasmc import animation, paper
-from nasmc.results.animation import server
 from nasmc.cli import main
 from nasmc.errors import AnimationError, DimensionError, OutputExistsError, RobotNotFoundError
+from nasmc.results.animation import server
 
 # ---------------------------------------------------------------------------- runs
 UR5_POSE = np.array([0.0, -1.2, 1.4, -1.7, -1.57, 0.0])
@@ -593,3 +593,48 @@ def test_a_browser_draws_the_arm_and_it_moves(name, options, tmp_path):
     moved = np.abs(early - late).max(axis=2) > 40
     assert moved.sum() > 0.001 * height * width  # and not in the same place
     np.testing.assert_array_equal(again, early)  # seeking is exact: the same moment, the same picture
+
+
+# ---------------------------------------------------------------------------- legend and clock
+def test_the_page_has_a_legend_for_what_it_draws(pages, tmp_path):
+    text = pages["two_link"].read_text()
+    for words in ("green ghost: the desired motion", "orange line: the actual end-effector path", "green tube"):
+        assert words in text
+    bare = animation.animate(two_link_run(), tmp_path / "bare.html", ghost=False, paths=False).read_text()
+    assert "nasmc-legend" in bare and "green ghost" not in bare and "orange line" not in bare
+
+
+def test_the_desired_path_tube_surrounds_the_path_at_its_radius():
+    rng = np.random.default_rng(3)
+    points = np.cumsum(rng.normal(size=(40, 3)) * 0.01, axis=0)
+    vertices, faces = animation.tube_mesh(points, 0.004, sides=8)
+    rings = vertices.reshape(40, 8, 3).astype(float)
+    np.testing.assert_allclose(np.linalg.norm(rings - points[:, None, :], axis=2), 0.004, rtol=1e-5)
+    np.testing.assert_allclose(rings.mean(axis=1), points, atol=1e-6)
+    tangents = np.gradient(points, axis=0)
+    tangents /= np.linalg.norm(tangents, axis=1, keepdims=True)
+    radial = rings - points[:, None, :]
+    assert np.abs(np.einsum("kjd,kd->kj", radial, tangents)).max() < 1e-5  # each ring is perpendicular
+    assert faces.shape == (2 * 8 * 39, 3) and faces.max() == 40 * 8 - 1
+    assert animation.tube_mesh(np.zeros((5, 3)), 0.004) is None  # an arm at rest: no tube
+
+
+@pytest.mark.browser
+def test_a_browser_shows_the_legend_and_the_time_of_the_frame(tmp_path):
+    executable = chromium_or_skip()
+    page = animation.animate(two_link_run(), tmp_path / "two_link.html")
+    browser = Chromium(executable)
+    try:
+        assert browser.open(page.as_uri()) == "ready"
+        image = browser.screenshot_at(0.5)
+        clock = browser.evaluate("document.getElementById('nasmc-time').textContent")
+        legend = browser.evaluate("document.getElementById('nasmc-legend').innerText")
+        box = browser.evaluate("JSON.stringify(document.getElementById('nasmc-legend').getBoundingClientRect())")
+    finally:
+        browser.close()
+    assert clock == "t = 0.50 s of 0.97 s (paused)"  # frames 0 … 29 at 30 fps of a 1 s run
+    assert "green ghost: the desired motion (q_d)" in legend and "orange line" in legend
+    rect = json.loads(box)
+    assert rect["width"] > 100 and rect["height"] > 60 and rect["bottom"] <= 600
+    inside = image[int(rect["top"]) + 5 : int(rect["bottom"]) - 5, int(rect["left"]) + 5 : int(rect["right"]) - 5]
+    assert inside.mean() > 180  # the legend's light box is drawn over the dark background

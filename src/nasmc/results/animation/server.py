@@ -133,7 +133,10 @@ def server_addresses(process: subprocess.Popen, errors: Any) -> tuple[str, str]:
     reader.join(SERVER_TIMEOUT)
     found = dict(line.split("=", 1) for line in lines if "=" in line)
     if "zmq_url" not in found or "web_url" not in found:
-        exited = process.poll()
+        try:  # its output ended: it exits (or has exited); give it a moment to be reaped
+            exited = process.wait(timeout=5.0) if not reader.is_alive() else process.poll()
+        except subprocess.TimeoutExpired:
+            exited = None
         process.kill()
         process.wait()
         errors.seek(0)
