@@ -124,7 +124,9 @@ def torque_oscillation(
     return Oscillation(window_times, frequency, envelope, float(frequency.max()), settling)
 
 
-def compute_metrics(result: Result, smoothing: float = 0.01, window: float = 0.1, band: float = 0.05) -> Metrics:
+def compute_metrics(
+    result: Result, smoothing: float = 0.01, window: float = 0.1, band: float = 0.05, *, oscillation: bool = True
+) -> Metrics:
     """Tables 2 and 4 of the paper for a run.
 
     Args:
@@ -132,6 +134,8 @@ def compute_metrics(result: Result, smoothing: float = 0.01, window: float = 0.1
         smoothing: See :func:`torque_oscillation`.
         window: See :func:`torque_oscillation`.
         band: See :func:`torque_oscillation`.
+        oscillation: Measure Table 4's torque oscillation; False leaves ``tau_osc_hz`` and
+            ``tau_settling_s`` NaN (Table 2 alone, half the time: what a comparison row needs).
 
     Returns:
         The metrics, over all M control steps of the run (Eq. 23–25).
@@ -139,7 +143,11 @@ def compute_metrics(result: Result, smoothing: float = 0.01, window: float = 0.1
     prismatic = _prismatic_joints(result)
     scale = np.where(prismatic, 1000.0, 180.0 / np.pi)
     error = result.error * scale
-    oscillations = [torque_oscillation(result.t, result.tau[:, i], smoothing, window, band) for i in range(result.ndof)]
+    if oscillation:
+        oscillations = [torque_oscillation(result.t, tau, smoothing, window, band) for tau in result.tau.T]
+    else:
+        nothing = Oscillation(np.zeros(0), np.zeros(0), np.zeros(0), np.nan, np.nan)
+        oscillations = [nothing] * result.ndof
     return Metrics(
         err_max_deg=np.abs(error).max(axis=0),
         err_rms_deg=np.sqrt(np.mean(error**2, axis=0)),

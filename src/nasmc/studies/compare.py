@@ -291,7 +291,7 @@ def measure(result: Result, scenario: Scenario, name: str | None = None) -> Comp
     Returns:
         The row.
     """
-    metrics = result.metrics()
+    metrics = result.metrics(oscillation=False)  # the row shows Table 2's indices, not Table 4's
     effort = scenario.model.limits.effort
     peak = np.abs(result.tau).max(axis=0) / effort
     peak = np.where(np.isfinite(effort), peak, np.nan)

@@ -1,15 +1,15 @@
 """Study throughput for ``nasmc bench``: runs per second on 1 and 2 Dask workers, and a run's cost in a study.
 
-All numbers come from the same call on the same machine: a bare :func:`nasmc.simulate` of the
-study's first run (in this process, median of repeats), then the same study on a LocalCluster of
-1 and of 2 worker processes (each warmed up first, so that starting the workers, importing nasmc
-and building the robot are not counted). The overhead of a run inside a study is its share of the
-1-worker study's wall time over the bare simulate: scheduling, measuring the row and sending it back.
+All numbers come from the same call on the same machine, each the best of ``repeat`` (the machine
+may be shared): the same study on a LocalCluster of 1 and of 2 worker processes (each warmed up
+first, so that starting the workers, importing nasmc and building the robot are not counted), and a
+bare :func:`nasmc.simulate` of the study's first run in the 1-worker cluster's worker process. The
+overhead of a run inside a study is its share of the 1-worker study's wall time over that bare
+simulate: scheduling, building the run's plant, measuring the row and sending it back.
 """
 
 from __future__ import annotations
 
-import statistics
 import time
 from collections.abc import Callable
 from typing import Any
@@ -32,7 +32,7 @@ BENCH_STUDY: dict[str, Any] = {
 
 
 def _bare_seconds(definition: dict[str, Any], repeat: int) -> float:
-    """Median wall time of a bare simulate of the study's first run [s] (no measuring, no Dask)."""
+    """Shortest wall time of a bare simulate of the study's first run over repeats [s] (no row, no Dask)."""
     from ..control import CONTROLLERS
     from ..simulation.simulator import simulate
 
@@ -56,7 +56,7 @@ def _bare_seconds(definition: dict[str, Any], repeat: int) -> float:
         )
         seconds.append(time.perf_counter() - start)
     run_one(chosen, run)  # warm the row's code path too
-    return statistics.median(seconds[1:])
+    return min(seconds[1:])
 
 
 def study_throughput(
@@ -67,7 +67,7 @@ def study_throughput(
     Args:
         runs: Runs of the timed study.
         duration: Simulated time of each run [s].
-        repeat: Repeats of the bare simulate (median).
+        repeat: Repeats of each measurement (the best is kept).
         progress: Called with a short label before each measurement.
 
     Returns:
@@ -77,18 +77,23 @@ def study_throughput(
     """
     say = progress or (lambda _: None)
     definition = {**BENCH_STUDY, "duration": duration, "samples": runs}
-    say("bare simulate of one study run")
-    bare = _bare_seconds(definition, repeat)
     rates: dict[str, float] = {}
+    bare = float("nan")
     for workers in (1, 2):
-        say(f"study of {runs} runs on {workers} worker(s)")
+        say(f"study of {runs} runs on {workers} worker(s), best of {repeat}")
         with connect(workers=workers) as runner:
             warm = {**definition, "samples": 2 * workers, "seed": 1, "batch_size": 1}
             study(warm, runner=runner, progress=None)  # workers import nasmc and build the robot
             timed = {**definition, "batch_size": max(1, runs // (4 * workers))}
-            start = time.perf_counter()
-            study(timed, runner=runner, progress=None)
-            rates[str(workers)] = runs / (time.perf_counter() - start)
+            seconds, bares = [], []
+            for _ in range(repeat):
+                if workers == 1:  # a bare simulate in the same worker process, just before: same conditions
+                    bares.append(runner.client.submit(_bare_seconds, definition, 2, pure=False).result())
+                start = time.perf_counter()
+                study(timed, runner=runner, progress=None)
+                seconds.append(time.perf_counter() - start)
+            rates[str(workers)] = runs / min(seconds)
+            bare = min(bares) if bares else bare
     per_run = 1.0 / rates["1"]
     return {
         "study": "two_link preset, adaptive sliding mode, Latin hypercube over mass ±30 % and vibration seeds",
