@@ -117,6 +117,7 @@ NB_MODULE(_core, m) {
             new (self) Arm(Arm::from_string(std::string(serialized.c_str(), serialized.size())));
           },
           "serialized"_a, "From Pinocchio's text serialisation of a Model (model.saveToString().encode()).")
+      .def("copy", [](const Arm& a) { return Arm(a); }, "A copy of the model with its own Pinocchio Data.")
       .def_prop_ro("ndof", &Arm::ndof)
       .def_prop_ro("nq", &Arm::nq)
       .def("configuration", [](Arm& a, const In1& q) { need(q, a.ndof(), "q"); return to_numpy(a.configuration(view(q))); })

@@ -7,6 +7,7 @@ which controllers qualify (:mod:`nasmc.simulation.compiled_loop` takes exactly t
 
 from __future__ import annotations
 
+import weakref
 from typing import Any
 
 import numpy as np
@@ -18,9 +19,28 @@ from . import SWITCH_CODES, core
 COMPILED_LAWS = ("pd_gravity", "computed_torque", "sliding_mode", "slotine_li", "adaptive_sliding_mode")
 
 
+_PROTOTYPES: dict[int, Any] = {}
+
+
 def compiled_arm(robot: Any) -> Any:
-    """The core's copy of a robot's Pinocchio model, sent as Pinocchio's own text serialisation."""
-    return core().Arm(robot.model.saveToString().encode())
+    """The core's copy of a robot's Pinocchio model, with Data of its own (for one run or one law)."""
+    return prototype_arm(robot).copy()
+
+
+def prototype_arm(robot: Any) -> Any:
+    """The core's model of a robot, made once per robot from Pinocchio's own text serialisation.
+
+    It is kept outside the robot (robots still pickle) and dropped with it. The core reads the
+    model at the robot's first use: derive a new robot (e.g. ``with_parameters``) rather than
+    changing ``robot.model`` in place.
+    """
+    key = id(robot)
+    arm = _PROTOTYPES.get(key)
+    if arm is None:
+        arm = core().Arm(robot.model.saveToString().encode())
+        _PROTOTYPES[key] = arm
+        weakref.finalize(robot, _PROTOTYPES.pop, key, None)
+    return arm
 
 
 def compiled_law(controller: Any) -> Any:

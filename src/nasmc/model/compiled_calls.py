@@ -8,8 +8,8 @@ more than the raw Pinocchio call from Python. Any argument the core does not tak
 shape, NaN, a keyword) goes to the wrapped Python method, whose checks raise nasmc's own errors,
 and so does every call when the core is disabled or missing (:mod:`nasmc.compiled`).
 
-The core's model is a copy made at the robot's first call (Pinocchio's serialisation), kept
-outside the robot (so robots still pickle) and dropped with it.
+The core's model is :func:`nasmc.compiled.laws.prototype_arm`: made at the robot's first use
+(Pinocchio's serialisation), kept outside the robot (so robots still pickle), dropped with it.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from collections.abc import Callable
 from typing import Any, TypeVar
 
 from .. import compiled
+from ..compiled.laws import prototype_arm
 
 Method = TypeVar("Method", bound=Callable[..., Any])
 
@@ -36,7 +37,9 @@ def compiled_call(method: Method) -> Method:
         if enabled() and not kwargs:
             arm = _ARMS.get(id(self))
             if arm is None:
-                arm = _register(self)
+                arm = prototype_arm(self)
+                _ARMS[id(self)] = arm
+                weakref.finalize(self, _ARMS.pop, id(self), None)
             try:
                 return getattr(arm, name)(*args)
             except (TypeError, ValueError):
@@ -44,13 +47,3 @@ def compiled_call(method: Method) -> Method:
         return method(self, *args, **kwargs)
 
     return call  # type: ignore[return-value]
-
-
-def _register(robot: Any) -> Any:
-    from ..compiled.laws import compiled_arm
-
-    arm = compiled_arm(robot)
-    key = id(robot)
-    _ARMS[key] = arm
-    weakref.finalize(robot, _ARMS.pop, key, None)
-    return arm

@@ -27,6 +27,7 @@ from ..model.catalog import load_example
 from ..model.robot import Robot
 from ..simulation.simulator import simulate
 from . import paper, study_bench
+from .bench_core import every_law, floor_us, public_calls
 from .scenarios import Scenario, scenario
 
 #: The paper's Table 3 figure [µs per call], the target for the two-link controller.
@@ -146,6 +147,7 @@ def run_benchmarks(
     def panda_run() -> Any:
         return simulate(panda.plant, panda.controller(ADAPTIVE), panda.reference, duration, 1000.0)
 
+    panda_run()  # warm-up (the base parameters are computed once per robot)
     with progress.phase(f"panda run, {duration:g} s at 1 kHz", total=repeat, unit="runs") as phase:
         panda_seconds = _median_seconds(panda_run, repeat, phase)
     report["realtime_factor"]["panda_1khz"] = duration / panda_seconds
@@ -160,10 +162,57 @@ def run_benchmarks(
     report["controller_speedup_vs_numpy_port"] = port_us / report["controller_us"]["two_link"]
     report["paper_us_per_call"] = PAPER_US_PER_CALL
     report["seconds"] = {"paper": nasmc_seconds, "panda_1khz": panda_seconds, "numpy_port": port_seconds}
+    report.update(_core_report(panda, duration, repeat, calls, (nasmc_seconds, panda_seconds), progress))
     report["duration_s"] = duration
     report["repeat"] = repeat
     report["machine"] = describe_machine()
     return report
+
+
+def _core_report(
+    panda: Scenario,
+    duration: float,
+    repeat: int,
+    calls: int,
+    seconds: tuple[float, float],
+    progress: Progress,
+) -> dict[str, Any]:
+    """The compiled core's part: floor and step, every law on ur5 and panda, public calls beside Pinocchio's.
+
+    Args:
+        panda: The panda's nominal preset.
+        duration: Simulated time of the paper and panda runs [s] (the laws run min(duration, 2 s)).
+        repeat: Repeats of each run.
+        calls: Calls per public-call measurement.
+        seconds: Median wall time of the paper run and of the panda run [s].
+        progress: Shows one phase per measurement.
+    """
+    with progress.phase("C++ floor: the Pinocchio calls of one step", total=2, unit="runs") as phase:
+        two_link = paper.robot()
+        floor = {"paper": floor_us(two_link, two_link, ADAPTIVE, 1)}
+        phase.advance()
+        floor["panda_1khz"] = floor_us(panda.plant, panda.model, ADAPTIVE, 1)
+        phase.advance()
+    step = {
+        "paper": seconds[0] / round(duration * paper.CONTROL_RATE) * 1e6,
+        "panda_1khz": seconds[1] / round(duration * 1000.0) * 1e6,
+    }
+    laws = {}
+    for name in ("ur5", "panda"):
+        with progress.phase(f"every controller on {name}", total=1, unit="robots") as phase:
+            laws[name] = every_law(preset(load_example(name)), min(duration, 2.0), repeat)
+            phase.advance()
+    with progress.phase("public calls beside Pinocchio's", total=1, unit="robots") as phase:
+        public = public_calls(load_example("panda"), calls)
+        phase.advance()
+    return {
+        "path": "compiled core" if compiled_core.enabled() else "reference NumPy path",
+        "floor_us": floor,
+        "step_us": step,
+        "step_over_floor": {key: step[key] / floor[key] if floor[key] else None for key in step},
+        "laws": laws,
+        "public_calls_us": public,
+    }
 
 
 def format_report(report: dict[str, Any]) -> str:
@@ -183,10 +232,31 @@ def format_report(report: dict[str, Any]) -> str:
         f"{'NumPy port: controller [µs/call]':38s}{port['controller_us']:10.2f}",
         f"{'NumPy port: paper run [× real time]':38s}{port['realtime_factor']:10.2f}",
         f"{'paper run speed-up vs NumPy port':38s}{report['speedup_vs_numpy_port']:10.2f}",
+        *_format_core(report),
     ]
     if "study" in report:
         lines += study_bench.format_throughput(report["study"])
     return "\n".join(lines)
+
+
+def _format_core(report: dict[str, Any]) -> list[str]:
+    """The compiled core's lines of the text report."""
+    floor, step, ratio = report["floor_us"], report["step_us"], report["step_over_floor"]
+    lines = [
+        "",
+        f"Path: {report['path']}. µs per control step of a whole run, beside the C++ floor of its Pinocchio calls:",
+    ]
+    for key, label in (("paper", "paper run, 10 kHz"), ("panda_1khz", "panda run, 1 kHz")):
+        shown = "n/a" if floor[key] is None else f"{floor[key]:.2f}"
+        times = "" if ratio[key] is None else f"   ({ratio[key]:.2f}× the floor)"
+        lines.append(f"  {label:36s}{step[key]:8.2f} µs   floor {shown} µs{times}")
+    for robot, laws in report["laws"].items():
+        lines.append(f"Every controller on {robot} (nominal preset, 1 kHz): µs per loop step / per controller call")
+        lines += [f"  {name:36s}{t['step_us']:8.2f} / {t['controller_us']:6.2f}" for name, t in laws.items()]
+    lines.append("Public calls on panda [µs]: nasmc.Robot / raw Pinocchio from Python (regressor: two raw calls)")
+    for name, t in report["public_calls_us"].items():
+        lines.append(f"  {name:36s}{t['nasmc']:8.2f} / {t['pinocchio']:6.2f}   (+{t['nasmc'] - t['pinocchio']:.2f})")
+    return lines
 
 
 def _runs_text(repeat: int, duration: float) -> str:
