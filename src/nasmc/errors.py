@@ -180,7 +180,7 @@ class OutputExistsError(NasmcError):
         shown = ", ".join(self.paths[:3]) + (" ..." if len(self.paths) > 3 else "")
         super().__init__(
             f"{shown} already exist(s) and would be overwritten; choose another output path "
-            "(--out / -o), or pass --force (force=True in Python) to overwrite"
+            "(the command's --out), or pass --force (force=True in Python) to overwrite"
         )
 
 
