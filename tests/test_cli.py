@@ -80,3 +80,21 @@ def test_strict_turns_nasmc_warnings_into_one_line_errors(tmp_path, capsys):
     assert main(["--strict", "check-skew", str(path), "--samples", "3"]) == 2
     err = capsys.readouterr().err
     assert "triangle inequality" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("command", ["bench", "check-skew two_link", "reproduce", "compare --robot two_link"])
+def test_an_unknown_option_names_the_command_it_was_given_to(command, capsys):
+    assert main([*command.split(), "--no-such-option"]) == 2
+    err = capsys.readouterr().err
+    name = command.split()[0]
+    assert err.startswith(f"nasmc {name}: error: unrecognized arguments: --no-such-option")
+    assert f"nasmc {name} --help" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_output_exists_message_names_a_flag_the_command_has(tmp_path, capsys):
+    out = tmp_path / "paper"
+    assert main(["reproduce", "--duration", "0.01", "--out", str(out), "--json"]) == 0
+    capsys.readouterr()
+    assert main(["reproduce", "--duration", "0.01", "--out", str(out), "--json"]) == 2
+    err = capsys.readouterr().err
+    assert "--out" in err and "--force" in err and "-o" not in err.replace("--out", "")

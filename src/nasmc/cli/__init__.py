@@ -55,7 +55,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     holder: dict[str, argparse.Namespace] = {}
 
     def parse() -> int:
-        holder["args"] = parser.parse_args(argv)
+        args, extra = parser.parse_known_args(argv)
+        if extra:  # an option the command does not have: that command's usage, not nasmc's
+            getattr(args, "command_parser", parser).error(f"unrecognized arguments: {' '.join(extra)}")
+        holder["args"] = args
         return 0
 
     status = run_command("nasmc", parse)

@@ -27,7 +27,7 @@ def add_command(
     """Add one command: its parser gets the arguments, and ``run`` is called with the parsed ones."""
     parser = commands.add_parser(name, help=help_text, description=help_text)
     add_arguments(parser)
-    parser.set_defaults(run=run)
+    parser.set_defaults(run=run, command_parser=parser)
 
 
 def progress_for(args: argparse.Namespace) -> Progress:
