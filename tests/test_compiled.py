@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import pickle
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -196,3 +199,30 @@ def test_the_core_matches_pinocchio_exactly(robot):
     assert np.array_equal(arm.forward_dynamics(q, dq, ddq), robot.forward_dynamics(q, dq, ddq))
     assert np.array_equal(arm.configuration(q), robot.configuration(q))
     np.testing.assert_allclose(arm.regressor(q, dq, dq_r, ddq_r), robot.regressor(q, dq, dq_r, ddq_r), atol=1e-12)
+
+
+def test_the_core_is_built_where_it_is_required():
+    # .ci/run sets NASMC_REQUIRE_CORE=1: there the fallback must not hide a failed build.
+    if os.environ.get("NASMC_REQUIRE_CORE") == "1":
+        assert compiled.available(), compiled.missing_reason()
+
+
+def test_nasmc_pure_python_selects_the_reference_path_silently():
+    code = "import warnings; warnings.simplefilter('error'); import nasmc.compiled as c; print(c.enabled())"
+    environment = {**os.environ, "NASMC_PURE_PYTHON": "1"}
+    done = subprocess.run([sys.executable, "-c", code], env=environment, capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "False"
+
+
+def test_without_the_core_simulate_warns_and_runs_the_reference_path(monkeypatch):
+    expected = None
+    with compiled.plain():
+        expected = paper.run(duration=0.05)
+    monkeypatch.setattr(compiled, "_extension", None)
+    monkeypatch.setattr(compiled, "_missing", "ImportError: no module named nasmc.compiled._core")
+    monkeypatch.setattr(compiled, "_enabled", False)
+    monkeypatch.setattr(compiled, "_warned", False)
+    with pytest.warns(nasmc.CompiledCoreWarning, match="not installed.*reference NumPy path"):
+        result = paper.run(duration=0.05)
+    np.testing.assert_array_equal(result.tau, expected.tau)
+    assert not compiled.available() and compiled.missing_reason()

@@ -24,6 +24,7 @@ from .control import (
     SlotineLi,
 )
 from .errors import (
+    CompiledCoreWarning,
     DimensionError,
     ModelError,
     NasmcError,
@@ -75,6 +76,7 @@ __all__ = [
     "PARAMETER_NAMES",
     "AdaptiveSlidingMode",
     "BaseParameters",
+    "CompiledCoreWarning",
     "ComputedTorque",
     "ConstantReference",
     "Controller",

@@ -18,6 +18,10 @@ class NasmcWarning(UserWarning):
     """
 
 
+class CompiledCoreWarning(NasmcWarning):
+    """nasmc's compiled core is not installed (no C++ compiler at install time): the slower reference path runs."""
+
+
 class URDFError(NasmcError):
     """A URDF file is missing, malformed or describes something nasmc cannot use.
 

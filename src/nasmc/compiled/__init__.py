@@ -22,7 +22,7 @@ from types import ModuleType
 
 import pinocchio  # noqa: F401  (loads libpinocchio_default before the extension needs it)
 
-from ..errors import NasmcWarning
+from ..errors import CompiledCoreWarning
 
 __all__ = [
     "SWITCH_CODES",
@@ -37,10 +37,6 @@ __all__ = [
 
 #: Codes of the switching functions inside the core (nasmc::Switching).
 SWITCH_CODES = {"sign": 0, "sat": 1, "tanh": 2}
-
-
-class CompiledCoreWarning(NasmcWarning):
-    """The compiled core is not installed (no C++ compiler at install time): the slower reference path runs."""
 
 
 try:
