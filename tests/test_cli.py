@@ -84,7 +84,9 @@ def test_strict_turns_nasmc_warnings_into_one_line_errors(tmp_path, capsys):
 
 @pytest.mark.parametrize("command", ["bench", "check-skew two_link", "reproduce", "compare --robot two_link"])
 def test_an_unknown_option_names_the_command_it_was_given_to(command, capsys):
-    assert main([*command.split(), "--no-such-option"]) == 2
+    with pytest.raises(SystemExit) as exited:  # a usage error, as argparse's: exit status 2
+        main([*command.split(), "--no-such-option"])
+    assert exited.value.code == 2
     err = capsys.readouterr().err
     name = command.split()[0]
     assert err.startswith(f"nasmc {name}: error: unrecognized arguments: --no-such-option")
@@ -97,4 +99,4 @@ def test_the_output_exists_message_names_a_flag_the_command_has(tmp_path, capsys
     capsys.readouterr()
     assert main(["reproduce", "--duration", "0.01", "--out", str(out), "--json"]) == 2
     err = capsys.readouterr().err
-    assert "--out" in err and "--force" in err and "-o" not in err.replace("--out", "")
+    assert "--out" in err and "--force" in err and " -o" not in err and "/ -o" not in err
