@@ -85,18 +85,16 @@ struct Run {
   std::vector<nb::object> keep;
 };
 
-template <typename Array>
-const double* pointer(const nb::object& o, std::vector<nb::object>& keep) {
+// The data of an optional array of a given shape (columns < 0 for a vector), kept alive by `keep`.
+template <typename Array, typename Data>
+Data* checked(const nb::object& o, std::vector<nb::object>& keep, const char* what, long rows, long columns) {
   if (o.is_none()) return nullptr;
+  auto array = nb::cast<Array>(o);
+  const bool vector = columns < 0;
+  if (static_cast<long>(array.shape(0)) != rows || (!vector && static_cast<long>(array.shape(1)) != columns))
+    throw std::invalid_argument(std::string("nasmc: ") + what + " has the wrong shape for this run");
   keep.push_back(o);
-  return nb::cast<Array>(o).data();
-}
-
-template <typename Array>
-double* out_pointer(const nb::object& o, std::vector<nb::object>& keep) {
-  if (o.is_none()) return nullptr;
-  keep.push_back(o);
-  return nb::cast<Array>(o).data();
+  return array.data();
 }
 
 double seconds_per_call(long repeats, const std::function<void()>& call) {
@@ -269,19 +267,29 @@ NB_MODULE(_core, m) {
             self->controller = &controller;
             self->plant = {arms, change_steps};
             auto& keep = self->keep;
-            self->inputs = {pointer<In2>(q_des, keep),          pointer<In2>(dq_des, keep),
-                            pointer<In2>(ddq_des, keep),        pointer<In2>(applied, keep),
-                            pointer<In1>(torque_limit, keep),   pointer<In2>(position_noise, keep),
-                            pointer<In2>(velocity_noise, keep), pointer<In1>(resolution, keep),
+            const long n = controller.ndof();
+            const long p = controller.estimate() ? controller.estimate()->size() : 0;
+            if (delay < 0) throw std::invalid_argument("nasmc: the sensor delay must be >= 0");
+            self->inputs = {checked<In2, const double>(q_des, keep, "q_des", steps, n),
+                            checked<In2, const double>(dq_des, keep, "dq_des", steps, n),
+                            checked<In2, const double>(ddq_des, keep, "ddq_des", steps, n),
+                            checked<In2, const double>(applied, keep, "applied", steps * substeps, n),
+                            checked<In1, const double>(torque_limit, keep, "torque_limit", n, -1),
+                            checked<In2, const double>(position_noise, keep, "position_noise", steps, n),
+                            checked<In2, const double>(velocity_noise, keep, "velocity_noise", steps, n),
+                            checked<In1, const double>(resolution, keep, "resolution", n, -1),
                             delay};
-            self->logs = {out_pointer<Out2>(q_log, keep),     out_pointer<Out2>(dq_log, keep),
-                          out_pointer<Out2>(tau_log, keep),   out_pointer<Out2>(eta_log, keep),
-                          out_pointer<Out2>(theta_log, keep), out_pointer<Out1>(call_seconds, keep),
+            self->logs = {checked<Out2, double>(q_log, keep, "q_log", steps + 1, n),
+                          checked<Out2, double>(dq_log, keep, "dq_log", steps + 1, n),
+                          checked<Out2, double>(tau_log, keep, "tau_log", steps, n),
+                          checked<Out2, double>(eta_log, keep, "eta_log", steps, n),
+                          checked<Out2, double>(theta_log, keep, "theta_log", steps, p),
+                          checked<Out1, double>(call_seconds, keep, "call_seconds", steps, -1),
                           nullptr};
-            if (!saturated.is_none()) {
-              keep.push_back(saturated);
-              self->logs.saturated = reinterpret_cast<long*>(nb::cast<OutLong>(saturated).data());
-            }
+            if (int64_t* counts = checked<OutLong, int64_t>(saturated, keep, "saturated", n, -1))
+              self->logs.saturated = reinterpret_cast<long*>(counts);
+            if ((self->inputs.position_noise == nullptr) != (self->inputs.velocity_noise == nullptr))
+              throw std::invalid_argument("nasmc: give both sensor noises or neither");
             if (!self->inputs.q_des || !self->inputs.dq_des || !self->inputs.ddq_des || !self->inputs.applied ||
                 !self->logs.q || !self->logs.dq || !self->logs.tau)
               throw std::invalid_argument("nasmc: the reference, disturbance and state logs are required");
