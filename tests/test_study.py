@@ -236,3 +236,20 @@ def test_sweep_command_writes_the_table(tmp_path, capsys) -> None:
     assert summary["command"] == "sweep" and summary["robot"] == "two_link" and summary["runs"] == 2
     assert summary["nasmc_version"] and summary["scenario"] == "uncertain"
     assert len(pd.read_parquet(out / "results.parquet")) == 2
+
+
+def test_progress_lines_say_done_total_failures_and_time_left() -> None:
+    import io
+
+    from nasmc.studies.cluster import Progress
+
+    stream = io.StringIO()
+    progress = Progress(10, done=2, label="study x", mode="lines", stream=stream)
+    progress.update(3, 1)
+    progress.update(5, 0)
+    lines = stream.getvalue().splitlines()
+    assert lines[0].startswith("study x: 5/10 runs, 1 failed, ~") and lines[0].endswith("s left")
+    assert lines[-1].startswith("study x: 10/10 runs, 1 failed")
+    quiet = io.StringIO()
+    Progress(10, mode=None, stream=quiet).update(10, 0)
+    assert quiet.getvalue() == ""
