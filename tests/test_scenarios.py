@@ -10,11 +10,11 @@ from conftest import ROBOT_NAMES, load
 from nasmc import paper
 from nasmc.controllers import CONTROLLERS
 from nasmc.scenarios import (
-    MODE_PERIOD_BUDGET,
+    GAIN_MARGIN,
+    STATIC_ERROR_DEG,
     adaptation_gains,
     derive_scenario,
     derived_reference,
-    feedback_gains,
     nominal,
     scenario,
 )
@@ -47,54 +47,83 @@ def test_derived_reference_rejects_a_centre_outside_the_limits():
         derived_reference(robot, centre=centre)
 
 
-def test_feedback_gains_follow_the_stated_rules():
-    robot = load("ur5")
-    reference = derived_reference(robot, centre=(0.0, -1.3, 1.5, -1.8, -1.57, 0.0), amplitude=0.2)
-    gains, notes = feedback_gains(robot, reference, 2000.0, bandwidth=4.0)
-    omega = 2 * np.pi * 4.0
-    d = gains["inertia"]
-    positions = reference.evaluate(np.linspace(0, 8, 100))[0]
-    np.testing.assert_allclose(d, np.diag(robot.mass_matrix(positions.mean(axis=0))))
-    assert gains["bandwidth_hz"] == pytest.approx(4.0)  # within the budget at 2 kHz: not lowered
-    np.testing.assert_allclose(gains["Kp"], omega**2 * d)
-    np.testing.assert_allclose(gains["Kd"], 2 * omega * d)
-    np.testing.assert_allclose(gains["computed_torque_Kp"], omega**2)
-    np.testing.assert_allclose(gains["computed_torque_Kd"], 2 * omega)
-    np.testing.assert_allclose(gains["sigma"], omega / 2)
-    # The sliding family's K1 η = K1 Δq̇ + K1 σ Δq is the same feedback as PD's.
-    np.testing.assert_allclose(gains["K1"], gains["Kd"])
-    np.testing.assert_allclose(gains["K1"] * gains["sigma"], gains["Kp"])
-    assert any("coupling" in note for note in notes)
+def test_derived_gains_follow_the_stated_design():
+    # docs/arms.md: d_i = mean 1/(M⁻¹)_ii along the reference; a double pole at −ω_i for every law.
+    chosen = scenario(load("ur5"), derived=True, duration=2.0)
+    design = chosen.design
+    times = np.linspace(0.0, 8.0, 40)
+    positions = chosen.reference.evaluate(times)[0]
+    d = np.mean([1.0 / np.diag(np.linalg.inv(chosen.model.mass_matrix(q))) for q in positions], axis=0)
+    np.testing.assert_allclose(design.inertia, d, rtol=1e-12)
+    omega, omega_ct, gains = design.omega, design.omega_computed_torque, chosen.gains
+    np.testing.assert_allclose(gains["pd_gravity"]["Kp"], omega**2 * d)
+    np.testing.assert_allclose(gains["pd_gravity"]["Kd"], 2 * omega * d)
+    np.testing.assert_allclose(gains["computed_torque"]["Kp"], omega_ct**2)
+    np.testing.assert_allclose(gains["computed_torque"]["Kd"], 2 * omega_ct)
+    for name in ("sliding_mode", "slotine_li", "adaptive_sliding_mode"):
+        np.testing.assert_allclose(gains[name]["sigma"], omega)
+        np.testing.assert_allclose(gains[name]["K1"], omega * d)
+    # The static error bound: F / Kp ≤ 0.25° per joint, equal where the bound sets the stiffness.
+    assert np.all(np.rad2deg(design.static_error) <= STATIC_ERROR_DEG * (1 + 1e-9))
+    assert np.isclose(np.rad2deg(design.static_error).max(), STATIC_ERROR_DEG)
+    # At least ten times the reference's fastest angular frequency.
+    assert np.all(omega >= 10 * chosen.reference.angular_frequency.max() * (1 - 1e-12))
 
 
-def test_bandwidth_above_a_fiftieth_of_the_rate_is_refused():
-    robot = load("two_link")
-    with pytest.raises(nasmc.ParameterError, match="rate / 50"):
-        feedback_gains(robot, derived_reference(robot), 1000.0, bandwidth=25.0)
+def _radius(feedback, period, gain):
+    """ρ of the one-period map, built by integrating ë = −g F x_k with many small steps (independent)."""
+    n = feedback.shape[0]
+    columns = []
+    for k in range(2 * n):
+        x = np.eye(2 * n)[k]
+        acceleration = -gain * feedback @ x
+        e, de = x[:n] + period * x[n:] + 0.5 * period**2 * acceleration, x[n:] + period * acceleration
+        columns.append(np.concatenate([e, de]))
+    return np.max(np.abs(np.linalg.eigvals(np.array(columns).T)))
 
 
-@pytest.mark.parametrize("name", ["panda", "ur5", "kinova"])
-def test_coupled_arms_get_a_lower_bandwidth_whose_fastest_mode_fits_the_budget(name):
-    # Middle-of-range poses of these arms couple the joints: diagonal gains from M_ii would make a
-    # mode far faster than the design; the rule lowers ω until it fits.
-    robot = load(name)
-    chosen = scenario(robot, derived=True, duration=2.0)
-    assert chosen.bandwidth_hz < 10.0
-    controller = chosen.controller("sliding_mode")
-    positions = chosen.reference.evaluate(np.linspace(0, 8, 100))[0]
-    fastest = max(controller.closed_loop_rate(q) for q in positions)
-    assert fastest / chosen.control_rate <= MODE_PERIOD_BUDGET * (1 + 1e-9)
-    assert fastest / chosen.control_rate > 0.9 * MODE_PERIOD_BUDGET  # lowered just enough
+@pytest.mark.parametrize("name", ["panda", "kinova"])
+def test_sampled_loop_is_stable_with_the_stated_margin_and_the_rate_is_the_lowest(name):
+    from nasmc.control.sampled import feedback_matrix
+
+    chosen = scenario(load(name), derived=True, duration=2.0)
+    design = chosen.design
+    assert design.rate_met and chosen.control_rate >= design.lowest_rate
+    positions = chosen.reference.evaluate(np.linspace(0.0, 8.0, 20))[0]
+    worst_at_lowest = 0.0
+    for controller_name in chosen.controller_names:
+        controller = chosen.controller(controller_name)
+        for q in positions:
+            feedback = feedback_matrix(controller, chosen.model.mass_matrix(q))
+            for gain in (1.0, GAIN_MARGIN):
+                assert _radius(feedback, 1.0 / chosen.control_rate, gain) < 1.0
+            worst_at_lowest = max(worst_at_lowest, _radius(feedback, 1.0 / (0.9 * design.lowest_rate), GAIN_MARGIN))
+    assert worst_at_lowest >= 1.0  # 10 % below the lowest rate, the margin is lost somewhere
 
 
-def test_adaptation_gains_normalise_each_parameter_to_the_same_decay_rate():
+def test_a_too_low_rate_is_named_and_the_named_rate_works():
+    robot = load("panda")
+    with pytest.warns(nasmc.DesignWarning, match=r"holds from [0-9.]+ Hz: use --rate ([0-9.]+)") as caught:
+        slow = scenario(robot, derived=True, duration=1.0, control_rate=300.0)
+    assert not slow.design.rate_met
+    advised = float(str(caught[0].message).split("--rate ")[1].split(" ")[0])
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", nasmc.DesignWarning)
+        followed = scenario(robot, derived=True, duration=1.0, control_rate=advised)
+    assert followed.design.rate_met
+    # The same design: the gains do not depend on the rate (but for the relay's cap).
+    np.testing.assert_allclose(followed.gains["adaptive_sliding_mode"]["K1"], slow.gains["adaptive_sliding_mode"]["K1"])
+
+
+def test_adaptation_gains_give_the_most_excited_parameter_the_decay_rate():
     robot = load("two_link")
     reference = derived_reference(robot)
     k1 = np.array([5.0, 2.0])
     gains = adaptation_gains(robot, reference, k1, 3.0, duration=8.0)
     base = robot.base_parameters()
-    times = np.linspace(0.0, 8.0, 200)
-    q, dq, ddq = reference.evaluate(times)
+    q, dq, ddq = reference.evaluate(np.linspace(0.0, 8.0, 100))
     energy = np.mean(
         [
             np.sum(base.reduce_regressor(robot.regressor(a, b, b, c)) ** 2 / k1[:, None], axis=0)
@@ -102,9 +131,9 @@ def test_adaptation_gains_normalise_each_parameter_to_the_same_decay_rate():
         ],
         axis=0,
     )
-    unfloored = energy >= 0.01 * energy.max()
-    np.testing.assert_allclose(gains[unfloored] * energy[unfloored], 3.0)
-    np.testing.assert_allclose(gains[~unfloored], 3.0 / (0.01 * energy.max()))
+    excited = energy >= 0.01 * energy.max()
+    np.testing.assert_allclose(gains[excited] * energy.max(), 3.0)
+    np.testing.assert_array_equal(gains[~excited], 0.0)
 
 
 def test_two_link_preset_is_the_papers_study():
@@ -187,12 +216,21 @@ def test_bad_scenario_requests_raise():
         scenario(robot).controller("pid")
 
 
-def test_an_example_loaded_from_its_urdf_path_gets_its_preset():
-    from nasmc.catalog import example_urdf
-    from nasmc.scenarios import scenario
+def test_an_example_loaded_from_its_urdf_path_gets_its_preset(tmp_path):
+    import shutil
 
-    by_path = nasmc.Robot.from_urdf(example_urdf("ur5"))
-    assert by_path.name == "ur5_robot"
+    from nasmc.catalog import example_urdf
+    from nasmc.model.structure import load_arm
+
+    copied = tmp_path / "model.urdf"  # another folder, another file name: recognised by content
+    shutil.copy(example_urdf("ur5"), copied)
+    by_path = nasmc.Robot.from_urdf(copied)
+    assert by_path.name == "ur5"  # the <robot name>, not the file stem
     assert scenario(by_path).name == "ur5 preset"
-    with_fingers = nasmc.Robot.from_urdf(example_urdf("panda"))  # 9 joints: not the 7-joint preset
-    assert "derived" in scenario(with_fingers).name
+    with pytest.raises(nasmc.MimicJointError, match="panda_finger_joint2"):
+        nasmc.Robot.from_urdf(example_urdf("panda"))  # a free mimic finger is refused
+    arm = load_arm(example_urdf("panda"))  # fingers locked at a safe position: the preset's content
+    assert arm.ndof == 7 and set(arm.locked_joints) == {"panda_finger_joint1", "panda_finger_joint2"}
+    assert scenario(arm).name == "panda preset"
+    derived = scenario(arm, derived=True, duration=1.0)
+    assert "locked joints" in derived.describe() and "panda_hand_tcp" in derived.describe()

@@ -25,7 +25,9 @@ from .control import (
 )
 from .errors import (
     CompiledCoreWarning,
+    DesignWarning,
     DimensionError,
+    MimicJointError,
     ModelError,
     NasmcError,
     NasmcWarning,
@@ -40,6 +42,7 @@ from .model.base_parameters import BaseParameters, base_parameters
 from .model.catalog import examples
 from .model.robot import PARAMETER_NAMES, JointLimits, Robot
 from .model.skew import SkewReport, check_skew_symmetry, mass_matrix_derivative
+from .model.structure import AmbiguousTipError, arm_structure, load_arm
 from .model.urdf import InertiaWarning, MissingMeshWarning
 from .results.metrics import Metrics, compute_metrics, lyapunov_function, torque_oscillation
 from .results.result import Result
@@ -75,11 +78,13 @@ __all__ = [
     "CONTROLLERS",
     "PARAMETER_NAMES",
     "AdaptiveSlidingMode",
+    "AmbiguousTipError",
     "BaseParameters",
     "CompiledCoreWarning",
     "ComputedTorque",
     "ConstantReference",
     "Controller",
+    "DesignWarning",
     "DimensionError",
     "Disturbance",
     "FunctionDisturbance",
@@ -88,6 +93,7 @@ __all__ = [
     "JointLimitWarning",
     "JointLimits",
     "Metrics",
+    "MimicJointError",
     "MissingMeshWarning",
     "ModelError",
     "NasmcError",
@@ -112,10 +118,12 @@ __all__ = [
     "URDFError",
     "UnknownNameError",
     "__version__",
+    "arm_structure",
     "base_parameters",
     "check_skew_symmetry",
     "compute_metrics",
     "examples",
+    "load_arm",
     "load_study",
     "lyapunov_function",
     "mass_matrix_derivative",

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
 from ..common.validation import as_array, finite_number
 from ..errors import ModelError, ParameterError, UnknownNameError
 from .compiled_calls import compiled_call
+from .size import check_model_size
 from .structure import AmbiguousTipError, ArmStructure, arm_structure, mimic_joints, mimic_positions
 from .urdf import check_model, load_urdf_model
 
@@ -103,11 +104,10 @@ class Robot:
         )
         self._configuration = np.zeros(model.nq)
         self._base_parameters: dict[tuple[int, int, float], BaseParameters] = {}
-        #: The URDF's structure (chain, tool, end effector), when loaded from a URDF that has one.
+        # From a URDF: its structure (chain, tool, end effector), the joints locked at load time
+        # [rad or m] and the tool frame (a link name) where a payload is carried.
         self.structure: ArmStructure | None = None
-        #: Joints locked at load time, with their positions [rad or m].
         self.locked_joints: dict[str, float] = {}
-        #: The tool frame (a link name), where a payload is carried, or None.
         self.tip: str | None = None
 
     # ------------------------------------------------------------------ construction
@@ -149,37 +149,7 @@ class Robot:
                 a joint cannot be locked (:class:`MimicJointError` for a free mimic joint).
             UnknownNameError: A locked joint or the tip does not exist.
         """
-        gravity = finite_number("gravity", gravity)
-        if gravity < 0:
-            raise ParameterError("gravity", gravity, "it is a magnitude along -z; pass a value >= 0")
-        model, visual_model, dirs = load_urdf_model(path, package_dirs)
-        structure = _structure(path, tip)
-        if isinstance(locked_joints, str):  # one joint's name, not its letters
-            locked_joints = (locked_joints,)
-        if not isinstance(locked_joints, Mapping | Iterable) or isinstance(locked_joints, bytes):
-            raise ParameterError("locked_joints", locked_joints, "give joint names (a list) or {name: position}")
-        positions = dict(locked_joints) if isinstance(locked_joints, Mapping) else dict.fromkeys(locked_joints, 0.0)
-        for joint in positions:
-            if not isinstance(joint, str):
-                raise ParameterError("locked_joints", joint, "joint names are text")
-        mimic = mimic_joints(path)
-        if mimic:
-            positions = mimic_positions(mimic, positions)
-        if positions:
-            model, visual_model = _lock_joints(model, visual_model, positions)
-        check_model(model, path)
-        model.gravity.linear = np.array([0.0, 0.0, -gravity])
-        robot = cls(
-            model,
-            visual_model,
-            name=name if name is not None else (model.name or Path(path).stem),
-            urdf_path=str(Path(path).resolve()),
-            package_dirs=dirs,
-        )
-        robot.structure = structure
-        robot.locked_joints = {joint: float(value) for joint, value in positions.items()}
-        robot.tip = structure.tip if structure is not None else None
-        return robot
+        return _load(cls, path, locked_joints, gravity, package_dirs, name, tip)
 
     @classmethod
     def example(cls, name: str) -> Robot:
@@ -480,13 +450,49 @@ class Robot:
         return as_array(argument, value, shape, hint=f"one value per degree of freedom of {self.name}")
 
 
+def _load(
+    cls: type[Robot],
+    path: str | Path,
+    locked_joints: Iterable[str] | Mapping[str, float],
+    gravity: float,
+    package_dirs: Iterable[str | Path],
+    name: str | None,
+    tip: str | None,
+) -> Robot:
+    """The body of :meth:`Robot.from_urdf`."""
+    gravity = finite_number("gravity", gravity)
+    if gravity < 0:
+        raise ParameterError("gravity", gravity, "it is a magnitude along -z; pass a value >= 0")
+    model, visual_model, dirs = load_urdf_model(path, package_dirs)
+    structure = _structure(path, tip)
+    positions = _lock_positions(path, locked_joints)
+    if positions:
+        model, visual_model = _lock_joints(model, visual_model, positions)
+    check_model(model, path)
+    model.gravity.linear = np.array([0.0, 0.0, -gravity])
+    robot = cls(
+        model,
+        visual_model,
+        name=name if name is not None else (model.name or Path(path).stem),
+        urdf_path=str(Path(path).resolve()),
+        package_dirs=dirs,
+    )
+    robot.structure = structure
+    robot.locked_joints = {joint: float(value) for joint, value in positions.items()}
+    robot.tip = structure.tip if structure is not None else None
+    return robot
+
+
 def _identity(q: NDArray[np.float64]) -> NDArray[np.float64]:
     return q
 
 
 def _check_model(model: pin.Model, name: str) -> None:
+    if not isinstance(model, pin.Model):
+        raise ParameterError("model", type(model).__name__, "pass a pinocchio.Model, or use Robot.from_urdf")
     if model.nv == 0:
         raise ModelError(f"{name} has no degree of freedom: every joint is fixed (or locked); unlock a joint")
+    check_model_size(model.nv, name)  # before Pinocchio allocates its data
     for j in range(1, model.njoints):
         joint = model.joints[j]
         kind = joint.shortname()
@@ -522,6 +528,20 @@ def _check_physical(theta: NDArray[np.float64], body: str) -> None:
             "not physically consistent (the pseudo-inertia matrix is not positive semi-definite); "
             "check the inertia tensor and the centre of mass",
         )
+
+
+def _lock_positions(path: str | Path, locked: Iterable[str] | Mapping[str, float]) -> dict[str, float]:
+    """The joints to lock and their positions, mimic joints following their master."""
+    if isinstance(locked, str):  # one joint's name, not its letters
+        locked = (locked,)
+    if not isinstance(locked, Mapping | Iterable) or isinstance(locked, bytes):
+        raise ParameterError("locked_joints", locked, "give joint names (a list) or {name: position}")
+    positions = dict(locked) if isinstance(locked, Mapping) else dict.fromkeys(locked, 0.0)
+    for joint in positions:
+        if not isinstance(joint, str):
+            raise ParameterError("locked_joints", joint, "joint names are text")
+    mimic = mimic_joints(path)
+    return mimic_positions(mimic, positions) if mimic else positions
 
 
 def _structure(path: str | Path, tip: str | None) -> ArmStructure | None:

@@ -30,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ModelError, NasmcWarning, URDFError
+from .size import check_model_size
 
 #: Joint types of the URDF specification.
 URDF_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
@@ -192,6 +193,7 @@ def check_model(model: pin.Model, path: str | Path) -> None:
             f"{path}: no degree of freedom: every joint is fixed (or locked); make a joint revolute, continuous "
             "or prismatic, or lock fewer joints"
         )
+    check_model_size(model.nv, path)  # before Pinocchio allocates its data
     upper = pin.crba(model, model.createData(), pin.neutral(model))
     mass = np.triu(upper) + np.triu(upper, 1).T
     names = [""] * model.nv
@@ -281,19 +283,7 @@ class _Document:
 
     # ---------------------------------------------------------------- the whole file
     def check(self, root: ET.Element) -> None:
-        if root.tag != "robot":
-            raise self.error(
-                root, f"the root element is <{root.tag}>, expected <robot>", fix='wrap the file in <robot name="...">'
-            )
-        if not root.get("name"):
-            raise self.error(root, "the <robot> has no name attribute", fix='add one: <robot name="my_arm">')
-        version = root.get("version")
-        if version is not None and not _VERSION.fullmatch(version):
-            raise self.error(
-                root,
-                f'<robot version="{version}">: Pinocchio\'s URDF parser reads version 1.x only',
-                fix='write version="1.0" or remove the attribute',
-            )
+        _check_root(self, root)
         materials: set[str] = set()
         for material in root.findall("material"):
             name = self.material(material, "robot")
@@ -344,41 +334,11 @@ class _Document:
             parent_of[child] = parent
             if kind != "fixed":
                 moving.add(child)
-        self.tree(root, set(links), parent_of)
-        self.mimics(joints, names)
+        _check_tree(self, root, set(links), parent_of)
+        _check_mimics(self, joints, names)
         for name, link in links.items():
             if self.moves(name, parent_of, moving):
                 self.inertia_is_physical(link, name)
-
-    def tree(self, root: ET.Element, links: set[str], parent_of: dict[str, str]) -> None:
-        roots = links - set(parent_of)
-        if not roots:
-            raise self.error(root, "the joints form a loop: every link has a parent", fix="a URDF must be a tree")
-        if len(roots) > 1:
-            raise self.error(
-                root,
-                f"{len(roots)} links have no parent ({', '.join(sorted(roots))}); a URDF must be one connected tree",
-                fix="connect every link but the base to a parent with a <joint>",
-            )
-        for child in parent_of:  # a loop not through the root
-            seen = {child}
-            link = child
-            while link in parent_of:
-                link = parent_of[link]
-                if link in seen:
-                    raise self.error(root, f"the joints form a loop through link {link!r}", fix="a URDF must be a tree")
-                seen.add(link)
-
-    def mimics(self, joints: list[ET.Element], names: set[str]) -> None:
-        """Refuse a ``<mimic>`` that names a joint the file does not define."""
-        for joint in joints:
-            mimic = joint.find("mimic")
-            if mimic is not None and mimic.get("joint") not in names:
-                raise self.error(
-                    mimic,
-                    f"joint {joint.get('name')!r} mimics joint {mimic.get('joint')!r}, which is not defined",
-                    fix="correct the <mimic joint=...> name or remove the <mimic>",
-                )
 
     @staticmethod
     def moves(link: str, parent_of: dict[str, str], moving: set[str]) -> bool:
@@ -438,7 +398,7 @@ class _Document:
         value = {key: float(inertia.get(key, "0")) for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
         mass = inertial.find("mass")
         if mass is not None and float(mass.get("value", "0")) == 0.0 and any(value.values()):
-            self.massless_inertia(inertia, name)
+            _warn_massless_inertia(self, inertia, name)
         tensor = np.array(
             [
                 [value["ixx"], value["ixy"], value["ixz"]],
@@ -472,18 +432,6 @@ class _Document:
                 InertiaWarning,
                 stacklevel=2,
             )
-
-    def massless_inertia(self, inertia: ET.Element, name: str) -> None:
-        """Warn about a link with zero mass but a non-zero inertia (engines disagree on it)."""
-        line = self.lines.get(inertia)
-        where = f"{self.path}:{line}" if line is not None else str(self.path)
-        warnings.warn(
-            f"URDF {where}: link {name!r} has zero mass but a non-zero inertia; no rigid body has that, and "
-            "engines differ (Drake substitutes 1 kg, MuJoCo drops the inertia); nasmc keeps the inertia as "
-            "written (Pinocchio does); give the link its mass, or zero its inertia",
-            InertiaWarning,
-            stacklevel=2,
-        )
 
     def geometry(self, element: ET.Element, kind: str, owner: str) -> None:
         where = f"a <{kind}> of {owner}"
@@ -707,6 +655,69 @@ class _Document:
         if value == 0.0 and re.search("[1-9]", re.split("[eE]", token)[0]):
             raise self.error(element, f"{where} is too small to be represented", fix="write 0, or a larger value")
         return value
+
+
+def _check_root(document: _Document, root: ET.Element) -> None:
+    """The ``<robot>`` element: its tag, its name and a version the parser reads."""
+    if root.tag != "robot":
+        raise document.error(
+            root, f"the root element is <{root.tag}>, expected <robot>", fix='wrap the file in <robot name="...">'
+        )
+    if not root.get("name"):
+        raise document.error(root, "the <robot> has no name attribute", fix='add one: <robot name="my_arm">')
+    version = root.get("version")
+    if version is not None and not _VERSION.fullmatch(version):
+        raise document.error(
+            root,
+            f'<robot version="{version}">: Pinocchio\'s URDF parser reads version 1.x only',
+            fix='write version="1.0" or remove the attribute',
+        )
+
+
+def _check_tree(document: _Document, root: ET.Element, links: set[str], parent_of: dict[str, str]) -> None:
+    """One connected tree: one root and no loop."""
+    roots = links - set(parent_of)
+    if not roots:
+        raise document.error(root, "the joints form a loop: every link has a parent", fix="a URDF must be a tree")
+    if len(roots) > 1:
+        raise document.error(
+            root,
+            f"{len(roots)} links have no parent ({', '.join(sorted(roots))}); a URDF must be one connected tree",
+            fix="connect every link but the base to a parent with a <joint>",
+        )
+    for child in parent_of:  # a loop not through the root
+        seen = {child}
+        link = child
+        while link in parent_of:
+            link = parent_of[link]
+            if link in seen:
+                raise document.error(root, f"the joints form a loop through link {link!r}", fix="a URDF must be a tree")
+            seen.add(link)
+
+
+def _check_mimics(document: _Document, joints: list[ET.Element], names: set[str]) -> None:
+    """Refuse a ``<mimic>`` that names a joint the file does not define."""
+    for joint in joints:
+        mimic = joint.find("mimic")
+        if mimic is not None and mimic.get("joint") not in names:
+            raise document.error(
+                mimic,
+                f"joint {joint.get('name')!r} mimics joint {mimic.get('joint')!r}, which is not defined",
+                fix="correct the <mimic joint=...> name or remove the <mimic>",
+            )
+
+
+def _warn_massless_inertia(document: _Document, inertia: ET.Element, name: str) -> None:
+    """Warn about a link with zero mass but a non-zero inertia (engines disagree on it)."""
+    line = document.lines.get(inertia)
+    where = f"{document.path}:{line}" if line is not None else str(document.path)
+    warnings.warn(
+        f"URDF {where}: link {name!r} has zero mass but a non-zero inertia; no rigid body has that, and "
+        "engines differ (Drake substitutes 1 kg, MuJoCo drops the inertia); nasmc keeps the inertia as "
+        "written (Pinocchio does); give the link its mass, or zero its inertia",
+        InertiaWarning,
+        stacklevel=4,
+    )
 
 
 def _parse(path: Path) -> tuple[ET.Element, dict[ET.Element, int]]:

@@ -1,0 +1,124 @@
+"""The sampled closed loop of a control law, linearised at a point: its stability at a control rate.
+
+A digital controller computes its torque from the state measured at t_k and holds it for one
+period T. Linearised at a point q of the reference with the nominal model (the feedforward then
+cancels the dynamics, θ̂ frozen at its value), every law of nasmc makes the tracking error
+e = Δq = q_d − q obey, over one period,
+
+    ë(t) = −F x_k,  x_k = (e_k, ė_k),  F = [F_p, F_d]  (n × 2n),
+
+with, for a plant whose inertia is 1/g times the model's (g = 1: the model), F scaled by g and
+
+- PD + gravity:      F_p = M⁻¹ Kp,          F_d = M⁻¹ Kd;
+- computed torque:   F_p = diag(Kp),        F_d = diag(Kd);
+- the sliding-mode family (sliding mode, Slotine–Li, the paper's law), from
+  τ = M (q̈_d + σ Δq̇) + ... + K1 (Δq̇ + σ Δq):
+                     F_p = M⁻¹ K1 σ,        F_d = σ + M⁻¹ K1.
+
+The exact discretisation with a held acceleration is x_{k+1} = A x_k with
+
+    A = Φ − Γ F,  Φ = [[I, T I], [0, I]],  Γ = [[T²/2 I], [T I]],
+
+and the loop is stable at that point when the spectral radius ρ(A) < 1. The continuous loop is
+stable for every g > 0; the sampled one loses stability when g F T grows, so a **gain margin**
+G (ρ(A) < 1 for g = 1 and g = G) gives the lowest control rate for given gains
+(:func:`lowest_rate`). The switching term K2 sgn(η) and the adaptation are left out of the
+linearisation (the design keeps both slow or small, see ``docs/arms.md``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from .base import Controller
+
+#: Rates searched by :func:`lowest_rate` [Hz].
+RATE_RANGE = (1.0, 1e8)
+
+
+def feedback_matrix(controller: Controller, mass: npt.ArrayLike) -> NDArray[np.float64] | None:
+    """F = [F_p, F_d] of a controller's linearised error dynamics at a mass matrix (see the module).
+
+    Args:
+        controller: The law (its gains are read).
+        mass: M(q) of the nominal model, shape (n, n) [kg·m²].
+
+    Returns:
+        F, shape (n, 2n) [1/s², 1/s], or None for a law this module does not know.
+    """
+    return error_feedback(_family(controller), np.asarray(mass, dtype=float), _gains(controller))
+
+
+def error_feedback(
+    family: str, mass: NDArray[np.float64], gains: dict[str, NDArray[np.float64]]
+) -> NDArray[np.float64] | None:
+    """F of a law family (``"pd"``, ``"computed_torque"``, ``"sliding"``) with its gains at M."""
+    inverse = np.linalg.inv(mass)
+    if family == "pd":
+        return np.hstack([inverse * gains["Kp"], inverse * gains["Kd"]])
+    if family == "computed_torque":
+        return np.hstack([np.diag(gains["Kp"]), np.diag(gains["Kd"])])
+    if family == "sliding":
+        k1, sigma = gains["K1"], gains["sigma"]
+        return np.hstack([inverse * (k1 * sigma), np.diag(sigma) + inverse * k1])
+    return None
+
+
+def sampled_matrix(feedback: NDArray[np.float64], period: float) -> NDArray[np.float64]:
+    """A = Φ − Γ F, the error's one-period map with the acceleration held (see the module)."""
+    n = feedback.shape[0]
+    identity = np.eye(n)
+    transition = np.block([[identity, period * identity], [np.zeros((n, n)), identity]])
+    hold = np.vstack([0.5 * period**2 * identity, period * identity])
+    return transition - hold @ feedback
+
+
+def spectral_radius(feedback: NDArray[np.float64], period: float, gain: float = 1.0) -> float:
+    """ρ(Φ − Γ g F): the largest |eigenvalue| of the sampled error dynamics (stable below 1)."""
+    return float(np.max(np.abs(np.linalg.eigvals(sampled_matrix(gain * feedback, period)))))
+
+
+def lowest_rate(feedback: NDArray[np.float64], margin: float = 1.0) -> float:
+    """The lowest control rate [Hz] at which ρ < 1 for the gain multiplied by 1 and by ``margin``.
+
+    Found by bisection on a log scale to 0.1 %; ρ decreases towards 1 from below as the rate
+    grows, so every rate above the returned one is stable too. ``inf`` when even
+    :data:`RATE_RANGE`'s top is not enough.
+    """
+    low, high = RATE_RANGE
+    if not _stable(feedback, 1.0 / high, margin):
+        return float("inf")
+    if _stable(feedback, 1.0 / low, margin):
+        return low
+    while high / low > 1.001:
+        middle = float(np.sqrt(low * high))
+        if _stable(feedback, 1.0 / middle, margin):
+            high = middle
+        else:
+            low = middle
+    return high
+
+
+def _stable(feedback: NDArray[np.float64], period: float, margin: float) -> bool:
+    gains = (1.0, margin) if margin != 1.0 else (1.0,)
+    return all(spectral_radius(feedback, period, gain) < 1.0 for gain in gains)
+
+
+def _family(controller: Controller) -> str:
+    if hasattr(controller, "K1") and hasattr(controller, "sigma"):
+        return "sliding"
+    if controller.name == "computed_torque":
+        return "computed_torque"
+    if hasattr(controller, "Kp") and hasattr(controller, "Kd"):
+        return "pd"
+    return "unknown"
+
+
+def _gains(controller: Controller) -> dict[str, NDArray[np.float64]]:
+    names = ("Kp", "Kd", "K1", "sigma")
+    return {name: np.asarray(getattr(controller, name), dtype=float) for name in names if hasattr(controller, name)}
+
+
+__all__ = ["RATE_RANGE", "error_feedback", "feedback_matrix", "lowest_rate", "sampled_matrix", "spectral_radius"]

@@ -1,0 +1,182 @@
+"""Defaults derived from any arm: its structure, a reference, loads and gains by design.
+
+:func:`derive_scenario` puts together the arm (end-effector joints and side branches locked,
+:func:`arm_model`), the reference (:mod:`.reference`), the payload, model error and vibration
+(:mod:`.loads`) and the gains (:mod:`.design`). The plant is the model with every body 20 %
+heavier, carrying the payload at the tool from 30 % to 70 % of the run; torques saturate at the
+URDF's effort limits where it gives them.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import numpy.typing as npt
+
+from ...common.validation import positive_number
+from ...errors import DesignWarning
+from ...model.robot import Robot
+from ...model.structure import load_arm
+from ...signals.disturbances import GaussianVibration
+from ...signals.references import Reference
+from ...signals.uncertainty import scaled_inertia
+from . import loads
+from .design import ADAPTATION_FRACTION, GainDesign, controller_gains, evaluate_design, round_rate
+from .reference import REFERENCE_PERIOD, decoupled_centre, derived_reference
+from .scenario import Payload, Scenario
+
+#: Default duration of a derived scenario [s].
+DEFAULT_DURATION = 10.0
+
+
+def arm_model(robot: Robot) -> tuple[Robot, str | None]:
+    """The robot with its end-effector joints and side branches locked, and a note (None if unchanged).
+
+    The joints off the arm's chain (:attr:`nasmc.model.structure.ArmStructure.not_arm`) are locked
+    at a safe position inside their limits; joints the robot was loaded with locked stay locked.
+    A robot without a URDF structure is returned as it is.
+    """
+    structure = robot.structure
+    if structure is None or robot.urdf_path is None:
+        return robot, None
+    free = [joint for joint in structure.not_arm if joint in robot.joint_names]
+    if not free:
+        return robot, None
+    arm = load_arm(
+        robot.urdf_path,
+        tip=structure.tip,
+        locked_joints=robot.locked_joints,
+        gravity=robot.gravity_magnitude,
+        package_dirs=robot.package_dirs,
+        name=robot.name,
+    )
+    return arm, (
+        f"arm: the chain to {structure.tip} is controlled; {', '.join(free)} "
+        f"(end effector or side branch) locked at a safe position (pass --unlock-all / arm_only=False to keep them)"
+    )
+
+
+def derive_scenario(
+    robot: Robot,
+    *,
+    reference: Reference | None = None,
+    duration: float | None = None,
+    control_rate: float | None = None,
+    mass_factor: float = 1.0 + loads.MODEL_ERROR,
+    payload_mass: float | None = None,
+    payload_offset: npt.ArrayLike | None = None,
+    payload_joint: str | None = None,
+    seed: int = 0,
+    name: str | None = None,
+    arm_only: bool = True,
+) -> Scenario:
+    """A scenario for any robot, with defaults derived from it (rules in :mod:`.design` and :mod:`.loads`).
+
+    Args:
+        robot: The nominal model.
+        reference: The desired trajectory; default :func:`derived_reference` around
+            :func:`decoupled_centre`.
+        duration: Simulated time [s]; default 10 s.
+        control_rate: Controller rate [Hz]; default the design's lowest rate, rounded up, at
+            least 1 kHz. A slower rate than the design needs is run with a
+            :class:`DesignWarning` that names the rate that works.
+        mass_factor: The plant's inertias over the model's, 1 + δ.
+        payload_mass: Payload [kg]; default :func:`.loads.derived_payload`.
+        payload_offset: Its position in the frame of ``payload_joint`` [m]; default the tool frame's.
+        payload_joint: The joint whose body carries it; default the one the tool frame is fixed to.
+        seed: Seed of the vibration.
+        name: A name for the scenario.
+        arm_only: Lock the end-effector joints and side branches (:func:`arm_model`).
+
+    Returns:
+        The scenario; ``scenario.design`` holds the design's figures.
+    """
+    model, arm_note = arm_model(robot) if arm_only else (robot, None)
+    duration = DEFAULT_DURATION if duration is None else positive_number("duration", duration)
+    reference = derived_reference(model, centre=decoupled_centre(model)) if reference is None else reference
+    span = max(duration, REFERENCE_PERIOD)
+    payload, payload_note = _payload(model, reference, span, payload_mass, payload_offset, payload_joint)
+    vibration = loads.vibration_std(model, reference, span)
+    times = np.linspace(0.0, span, 40)
+    plants = loads.plants(model, payload.mass, payload.joint, payload.offset)
+    torque, acceleration, peak = loads.torque_mismatch(
+        model, reference, times, plants, loads.VIBRATION_SIGMAS * vibration
+    )
+    design = _design(model, reference, control_rate, (torque, acceleration), peak, span)
+    notes = (
+        *((arm_note,) if arm_note else ()),
+        payload_note,
+        f"gains by design (docs/arms.md): static error ≤ {np.rad2deg(design.static_error.max()):.3g}° against the "
+        "payload, ±20 % model error and 3σ of the vibration; the sampled loop stable with gain margin 2 along the "
+        f"reference from {design.lowest_rate:.4g} Hz on",
+        f"vibration: standard deviation {100 * loads.VIBRATION_TORQUE_FRACTION:g} % of each joint's peak ideal torque; "
+        "K2 = 3σ, at most the relay that changes a joint's speed by 2 mrad/s per period",
+        f"adaptation on the base parameters from the nominal model, Λ_j = γ / max_j s_j, γ = ω_min/100 = "
+        f"{ADAPTATION_FRACTION * design.omega.min():.3g} 1/s",
+        f"plant: every body × {mass_factor:g}; payload from 30 % to 70 % of the run",
+    )
+    return Scenario(
+        name=name or f"{model.name}, defaults derived from the robot",
+        model=model,
+        plant=scaled_inertia(model, mass_factor),
+        reference=reference,
+        duration=duration,
+        control_rate=design.control_rate,
+        gains=controller_gains(model, reference, design, vibration, span),
+        disturbance=GaussianVibration(vibration**2, loads.VIBRATION_SAMPLE_TIME, seed=seed),
+        payload=Payload(payload.mass, payload.offset, 0.3 * duration, 0.7 * duration, payload.joint),
+        mass_factor=float(mass_factor),
+        torque_limit="urdf" if bool(np.all(np.isfinite(model.limits.effort))) else None,
+        bandwidth_hz=float(design.omega.min() / (2 * np.pi)),
+        notes=notes,
+        design=design,
+    )
+
+
+def _payload(
+    robot: Robot,
+    reference: Reference,
+    span: float,
+    mass: float | None,
+    offset: npt.ArrayLike | None,
+    joint: str | None,
+) -> tuple[Payload, str]:
+    """The payload (times set later) and its note."""
+    tool_joint, tool_offset = loads.tool_placement(robot)
+    if mass is None:
+        positions = reference.evaluate(np.linspace(0.0, span, 40))[0]
+        mass, note = loads.derived_payload(robot, positions)
+    else:
+        note = f"payload {float(mass):.3g} kg (given)"
+    where = tool_offset if offset is None else tuple(float(x) for x in np.asarray(offset, dtype=float))
+    carrier = tool_joint if joint is None and offset is None else joint
+    return Payload(float(mass), where, 0.0, 0.0, carrier), note  # type: ignore[arg-type]
+
+
+def _design(
+    robot: Robot,
+    reference: Reference,
+    requested: float | None,
+    forcing: tuple[np.ndarray, np.ndarray],
+    peak: np.ndarray,
+    span: float,
+) -> GainDesign:
+    """The design at the requested rate, or at the lowest round rate that meets it."""
+    first = evaluate_design(robot, reference, 1000.0 if requested is None else requested, forcing, peak, span)
+    design = first
+    if requested is None:
+        rate = round_rate(first.lowest_rate)
+        if rate != first.control_rate:
+            design = evaluate_design(robot, reference, rate, forcing, peak, span)
+    elif not first.rate_met:
+        warnings.warn(f"{robot.name}: {first.advice()}", DesignWarning, stacklevel=4)
+    if not design.effort_met:
+        joint = int(np.argmax(np.maximum(design.start_torque, design.peak_torque) / design.effort))
+        warnings.warn(
+            f"{robot.name}: the derived reference asks joint {robot.joint_names[joint]} for more than its effort "
+            "limit (at the start or with the payload); pass a smaller payload_mass or a gentler reference",
+            DesignWarning,
+            stacklevel=4,
+        )
+    return design

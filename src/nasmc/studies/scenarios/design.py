@@ -1,0 +1,370 @@
+"""Gains by design: one rule for all five controllers, from the whole mass matrix and the effort limits.
+
+The rule (``docs/arms.md`` explains it with the numbers of every arm):
+
+1. **What the feedback must hold.** F_i, the largest torque mismatch τ_plant − τ_model at joint
+   i along the reference, over the plants (1 ± 20 %) × model with and without the payload at
+   the tool, plus 3 standard deviations of the vibration (:func:`.loads.torque_mismatch`).
+2. **Stiffness from a static error bound.** Each law's static map from a torque mismatch to
+   the error is its stiffness: e = F / Kp for PD + gravity and the sliding family
+   (Kp = K1 σ), e = Kp⁻¹ M̂⁻¹ F for computed torque. Each joint gets the stiffness that keeps
+   e ≤ :data:`STATIC_ERROR_DEG` (0.25°, half of the 0.5° a tracking run is judged by), but at
+   least the one of a bandwidth :data:`QUASI_STATIC_FACTOR` (10) times the reference's fastest
+   angular frequency, so that the loop is quasi-static with respect to the reference.
+3. **The same closed-loop poles for every law.** With d_i = 1 / (M̂⁻¹)_ii, the inertia joint i
+   feels when the others move freely, averaged along the reference (from the whole mass
+   matrix: M_ii, the inertia with the others locked, overstates it for distal joints and
+   makes the coupled loop much faster than designed), every law is given a double pole at
+   −ω_i on the decoupled model, ω_i = √(Kp_i / d_i): PD + gravity Kp = ω²d, Kd = 2ωd;
+   the sliding family σ = ω, K1 = ωd (τ ∋ M̂ σ Δq̇ + K1 η, so (d s + K1)(s + σ) = d (s + ω)²);
+   computed torque Kp = ω², Kd = 2ω per unit inertia. These gains do not depend on the
+   control rate, so the rate advice below holds when it is followed.
+4. **Stability of the sampled loop, with a margin.** The discrete-time error dynamics of each
+   law, linearised at :data:`DESIGN_SAMPLES` points along the reference
+   (:mod:`nasmc.control.sampled`), must have a spectral radius ρ < 1 for the nominal plant and
+   for a plant :data:`GAIN_MARGIN` (2) times lighter than the model (a gain margin of 2, which
+   also covers the 20 % lighter plant). The lowest control rate at which that holds for every
+   law is the design's rate; a derived scenario runs at least that fast (rounded up to a round
+   number, at least 1 kHz). At a slower requested rate the scenario says so
+   (:class:`~nasmc.errors.DesignWarning`) and names that rate.
+5. **The start within the effort limits.** The torque of the first period, 1.2 × the model's
+   M̂ q̈_d(0) + ĝ(q_d(0)) (the run starts at rest on the reference), and the loaded plant's
+   ideal torque along the reference must stay below the URDF's effort limits.
+6. **Switching and adaptation, kept small and slow.** K2 = 3 × the vibration's standard
+   deviation (Eq. 19), at most d · :data:`RELAY_VELOCITY_STEP` / T (a relay that changes a
+   joint's speed by at most 2 mrad/s per period: a stronger one makes η chatter, and the
+   adaptation integrates the chatter into drift). Λ_j = γ / max_j s_j on the base parameters
+   the reference excites, with γ = ω_min / 100 (:func:`adaptation_gains`): σ Δq̇ in q̈_r
+   correlates with η whenever the vibration makes the velocity jitter, so every inertia
+   estimate drifts upwards at a rate of order γ; a slow γ keeps the drift within the gain margin
+   over a run (faster adaptation diverged on the UR arms' wrists within 5 s).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from ...common.validation import positive_number
+from ...control.sampled import error_feedback, lowest_rate, spectral_radius
+from ...model.robot import Robot
+from ...signals.references import Reference
+from .loads import VIBRATION_SAMPLE_TIME, VIBRATION_SIGMAS
+
+#: The static error bound each joint's stiffness is designed for [deg].
+STATIC_ERROR_DEG = 0.25
+#: The sampled loop must stay stable with the plant this many times lighter than the model.
+GAIN_MARGIN = 2.0
+#: Lowest designed bandwidth, in multiples of the reference's fastest angular frequency.
+QUASI_STATIC_FACTOR = 10.0
+#: Points along the reference where the design is evaluated.
+DESIGN_SAMPLES = 40
+#: Adaptation rate γ as a fraction of the slowest designed ω.
+ADAPTATION_FRACTION = 0.01
+#: Parameters whose excitation s_j is below this fraction of the largest are not adapted (Λ_j = 0).
+EXCITATION_THRESHOLD = 0.01
+#: s_j is floored at this fraction of the largest: no parameter adapts faster than the most excited one.
+ENERGY_FLOOR = 1.0
+#: K2 as a multiple of the vibration's standard deviation, and its cap K2 T / d [rad/s].
+SWITCHING_SIGMAS = 3.0
+RELAY_VELOCITY_STEP = 0.002
+#: The lowest rate a derived scenario runs at [Hz], and the round numbers its rate is chosen from.
+MIN_DERIVED_RATE = 1000.0
+_ROUND_STEPS = (1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+#: The law family of each controller (:func:`nasmc.control.sampled.error_feedback`).
+FAMILIES = {
+    "pd_gravity": "pd",
+    "computed_torque": "computed_torque",
+    "sliding_mode": "sliding",
+    "slotine_li": "sliding",
+    "adaptive_sliding_mode": "sliding",
+}
+
+
+@dataclass(frozen=True)
+class GainDesign:
+    """The derived gains' design and how well it is met at the scenario's control rate.
+
+    Per-joint arrays have shape (ndof,). Per-family dictionaries are keyed ``"pd"``,
+    ``"computed_torque"`` and ``"sliding"`` (see :data:`FAMILIES`).
+
+    Attributes:
+        control_rate: The rate the design is evaluated at [Hz].
+        inertia: d_i = mean of 1 / (M̂⁻¹)_ii along the reference [kg·m²].
+        omega: ω_i of PD and the sliding family [rad/s].
+        omega_computed_torque: ω_i of computed torque [rad/s].
+        forcing: F_i, the torque the feedback must hold [N·m].
+        static_error: The static error bound of PD and the sliding family, F / Kp [rad].
+        static_error_computed_torque: The same for computed torque [rad].
+        lowest_rates: The lowest control rate at which each family meets the margin [Hz].
+        spectral_radius: The largest ρ along the reference at ``control_rate``, nominal plant.
+        margin_radius: The largest ρ with the plant :data:`GAIN_MARGIN` times lighter.
+        start_torque: 1.2 × |τ_model| of the first period [N·m].
+        peak_torque: The loaded plant's peak ideal torque along the reference [N·m].
+        effort: The URDF's effort limits [N·m] (inf where none).
+    """
+
+    control_rate: float
+    inertia: NDArray[np.float64]
+    omega: NDArray[np.float64]
+    omega_computed_torque: NDArray[np.float64]
+    forcing: NDArray[np.float64]
+    static_error: NDArray[np.float64]
+    static_error_computed_torque: NDArray[np.float64]
+    lowest_rates: dict[str, float]
+    spectral_radius: dict[str, float]
+    margin_radius: dict[str, float]
+    start_torque: NDArray[np.float64]
+    peak_torque: NDArray[np.float64]
+    effort: NDArray[np.float64]
+
+    @property
+    def lowest_rate(self) -> float:
+        """The lowest control rate at which every law meets the margin [Hz]."""
+        return max(self.lowest_rates.values())
+
+    @property
+    def rate_met(self) -> bool:
+        """Whether the control rate is at least :attr:`lowest_rate`."""
+        return self.control_rate >= self.lowest_rate
+
+    @property
+    def effort_met(self) -> bool:
+        """Whether the start and the reference's ideal torque stay within the effort limits."""
+        return bool(np.all(self.start_torque <= self.effort) and np.all(self.peak_torque <= self.effort))
+
+    @property
+    def worst_radius(self) -> float:
+        """The largest spectral radius of any law at the control rate (nominal plant)."""
+        return max(self.spectral_radius.values())
+
+    def summary(self) -> list[str]:
+        """The design's figures, one line each, for :meth:`Scenario.describe`."""
+        radius = ", ".join(f"{family} {value:.4f}" for family, value in self.spectral_radius.items())
+        margin = ", ".join(f"{family} {value:.4f}" for family, value in self.margin_radius.items())
+        lines = [
+            f"static error bound {np.rad2deg(self.static_error.max()):.3g}° (computed torque "
+            f"{np.rad2deg(self.static_error_computed_torque.max()):.3g}°) against the payload, ±20 % model error "
+            f"and 3σ of the vibration (design {STATIC_ERROR_DEG:g}°)",
+            f"ω/2π per joint {_short(self.omega / (2 * np.pi))} Hz (computed torque "
+            f"{_short(self.omega_computed_torque / (2 * np.pi))} Hz)",
+            f"sampled loop at {self.control_rate:g} Hz: spectral radius {radius}; with the plant "
+            f"{GAIN_MARGIN:g}× lighter (gain margin): {margin} (stable below 1)",
+            f"lowest rate meeting the margin for every law: {self.lowest_rate:.4g} Hz ("
+            + ", ".join(f"{family} {rate:.4g}" for family, rate in self.lowest_rates.items())
+            + ")",
+            f"start torque / effort limit ≤ {np.max(self.start_torque / self.effort):.3g}, peak ideal torque "
+            f"with the payload / limit ≤ {np.max(self.peak_torque / self.effort):.3g}",
+        ]
+        if not self.rate_met:
+            lines.append(f"NOT MET at {self.control_rate:g} Hz: {self.advice()}")
+        return lines
+
+    def advice(self) -> str:
+        """What to do when the design is not met at the control rate."""
+        return (
+            f"no derived gains meet the margin at {self.control_rate:g} Hz; the same design holds from "
+            f"{self.lowest_rate:.4g} Hz: use --rate {round_rate(self.lowest_rate, minimum=0.0):g} "
+            f"(control_rate={round_rate(self.lowest_rate, minimum=0.0):g})"
+        )
+
+
+def round_rate(rate: float, minimum: float = MIN_DERIVED_RATE) -> float:
+    """The smallest round rate (1, 1.25, 1.5, 2, 2.5, 3, 4, 5, 6, 8 × 10^k Hz) ≥ rate and ≥ minimum."""
+    target = max(float(rate), minimum)
+    if not np.isfinite(target) or target <= 0:
+        return target
+    decade = 10.0 ** np.floor(np.log10(target))
+    return float(min(step * decade for step in _ROUND_STEPS if step * decade >= target * (1 - 1e-12)))
+
+
+def design_frequencies(
+    robot: Robot,
+    positions: NDArray[np.float64],
+    forcing: NDArray[np.float64],
+    forcing_acceleration: NDArray[np.float64],
+    fastest_reference: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """d, ω and ω of computed torque (steps 2 and 3 of the module's rule).
+
+    Args:
+        robot: The nominal model.
+        positions: Points along the reference, shape (N, ndof) [rad].
+        forcing: F_i [N·m].
+        forcing_acceleration: The same through M̂⁻¹ [rad/s²] (what computed torque holds).
+        fastest_reference: The reference's fastest angular frequency [rad/s].
+
+    Returns:
+        d [kg·m²], ω [rad/s], ω of computed torque [rad/s].
+    """
+    inertia = np.mean([1.0 / np.diag(np.linalg.inv(robot.mass_matrix(q))) for q in positions], axis=0)
+    error = np.deg2rad(STATIC_ERROR_DEG)
+    floor = QUASI_STATIC_FACTOR * fastest_reference
+    # A joint must hold its own torque mismatch and the acceleration that the mismatch of all
+    # joints gives it through M̂⁻¹ (a light wrist is shaken by the shoulder's transients).
+    omega = np.maximum(np.sqrt(np.maximum(forcing / inertia, forcing_acceleration) / error), floor)
+    omega_ct = np.maximum(np.sqrt(forcing_acceleration / error), floor)
+    return inertia, omega, omega_ct
+
+
+def family_gains(
+    inertia: NDArray[np.float64], omega: NDArray[np.float64], omega_ct: NDArray[np.float64]
+) -> dict[str, dict[str, NDArray[np.float64]]]:
+    """The linear feedback of each law family for a double pole at −ω_i (step 3)."""
+    return {
+        "pd": {"Kp": omega**2 * inertia, "Kd": 2.0 * omega * inertia},
+        "computed_torque": {"Kp": omega_ct**2, "Kd": 2.0 * omega_ct},
+        "sliding": {"K1": omega * inertia, "sigma": omega.copy()},
+    }
+
+
+def sampled_stability(
+    robot: Robot, positions: NDArray[np.float64], gains: dict[str, dict[str, NDArray[np.float64]]], rate: float
+) -> tuple[dict[str, float], dict[str, float], dict[str, float]]:
+    """Per family: the lowest rate meeting the margin [Hz], and ρ at ``rate`` (nominal, margin)."""
+    lowest: dict[str, float] = {}
+    nominal: dict[str, float] = {}
+    margin: dict[str, float] = {}
+    period = 1.0 / rate
+    for family, values in gains.items():
+        rates, radii, margins = [], [], []
+        for q in positions:
+            feedback = error_feedback(family, robot.mass_matrix(q), values)
+            if feedback is None:  # not one of the three families
+                continue
+            rates.append(lowest_rate(feedback, GAIN_MARGIN))
+            radii.append(spectral_radius(feedback, period))
+            margins.append(spectral_radius(feedback, period, GAIN_MARGIN))
+        lowest[family], nominal[family], margin[family] = max(rates), max(radii), max(margins)
+    return lowest, nominal, margin
+
+
+def evaluate_design(
+    robot: Robot,
+    reference: Reference,
+    rate: float,
+    forcing: tuple[NDArray[np.float64], NDArray[np.float64]],
+    peak_torque: NDArray[np.float64],
+    span: float,
+) -> GainDesign:
+    """The design of step 1 to 5 for a forcing (F [N·m], M̂⁻¹ F [rad/s²]) at a control rate [Hz].
+
+    Args:
+        robot: The nominal model.
+        reference: The desired trajectory.
+        rate: The control rate the design is evaluated at [Hz].
+        forcing: F_i and its acceleration form (:func:`.loads.torque_mismatch` plus the vibration).
+        peak_torque: The loaded plant's peak ideal torque along the reference [N·m].
+        span: The time span of the reference that is sampled [s].
+    """
+    rate = positive_number("control_rate", rate)
+    times = np.linspace(0.0, span, DESIGN_SAMPLES)
+    positions = reference.evaluate(times)[0]
+    fastest = float(np.max(getattr(reference, "angular_frequency", np.zeros(1)), initial=0.0)) or 2 * np.pi / span
+    inertia, omega, omega_ct = design_frequencies(robot, positions, forcing[0], forcing[1], fastest)
+    gains = family_gains(inertia, omega, omega_ct)
+    lowest, nominal, margin = sampled_stability(robot, positions[::2], gains, rate)
+    q0, dq0, ddq0 = (values[0] for values in reference.evaluate(np.zeros(1)))
+    return GainDesign(
+        control_rate=rate,
+        inertia=inertia,
+        omega=omega,
+        omega_computed_torque=omega_ct,
+        forcing=forcing[0],
+        static_error=forcing[0] / gains["pd"]["Kp"],
+        static_error_computed_torque=forcing[1] / gains["computed_torque"]["Kp"],
+        lowest_rates=lowest,
+        spectral_radius=nominal,
+        margin_radius=margin,
+        start_torque=1.2 * np.abs(robot.inverse_dynamics(q0, np.zeros_like(dq0), ddq0)),
+        peak_torque=peak_torque,
+        effort=robot.limits.effort,
+    )
+
+
+def controller_gains(
+    robot: Robot, reference: Reference, design: GainDesign, vibration: NDArray[np.float64], span: float
+) -> dict[str, dict[str, Any]]:
+    """Every controller's keyword arguments from a design (steps 3 and 6), for its control rate."""
+    gains = family_gains(design.inertia, design.omega, design.omega_computed_torque)
+    switching = np.minimum(
+        SWITCHING_SIGMAS * vibration, design.inertia * RELAY_VELOCITY_STEP * design.control_rate
+    ).tolist()
+    k1, sigma = gains["sliding"]["K1"].tolist(), gains["sliding"]["sigma"].tolist()
+    base = robot.base_parameters()
+    theta0 = base.from_standard(robot.parameters).tolist()
+    gamma = ADAPTATION_FRACTION * float(design.omega.min())
+    jitter = design.omega * VIBRATION_SIGMAS * vibration * VIBRATION_SAMPLE_TIME / design.inertia  # σ Δq̇ [rad/s²]
+    adaptation = adaptation_gains(
+        robot, reference, gains["sliding"]["K1"], gamma, duration=span, acceleration_noise=jitter
+    ).tolist()
+    adaptive = {"K1": k1, "sigma": sigma, "Lambda": adaptation, "theta0": theta0, "parameters": "base"}
+    return {
+        "pd_gravity": {key: value.tolist() for key, value in gains["pd"].items()},
+        "computed_torque": {key: value.tolist() for key, value in gains["computed_torque"].items()},
+        "sliding_mode": {"K1": k1, "K2": switching, "sigma": sigma},
+        "slotine_li": adaptive,
+        "adaptive_sliding_mode": {"K1": k1, "K2": switching, **{k: v for k, v in adaptive.items() if k != "K1"}},
+    }
+
+
+def adaptation_gains(
+    robot: Robot,
+    reference: Reference,
+    K1: npt.ArrayLike,
+    rate: float,
+    *,
+    duration: float = 8.0,
+    acceleration_noise: npt.ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """Per-base-parameter adaptation gains Λ_j = γ / s_j, for a parameter-error decay rate γ.
+
+    s_j = mean over the reference of Σ_i (Y_ij² + N_ij²) / K1_i, with Y the base-parameter
+    regressor at exact tracking (q = q_d, q̇_r = q̇_d, q̈_r = q̈_d) and N_ij² = Σ_k (Y_M,ij(e_k) a_k)²
+    the part of the regressor that the noise a_k of q̈_r = q̈_d + σ Δq̇ adds (Y_M: the regressor's
+    acceleration columns; a vibration makes Δq̇ jitter, and σ Δq̇ can dwarf q̈_d). In the
+    quasi-static loop η ≈ K1⁻¹ Y θ̃, each parameter error then decays at about γ [1/s], and the
+    noise does not speed the adaptation up beyond it. Parameters that the reference excites
+    less than :data:`EXCITATION_THRESHOLD` of the most excited are not identifiable along it:
+    Λ_j = 0 (they keep the nominal model's value instead of integrating noise).
+
+    Args:
+        robot: The nominal model.
+        reference: The desired trajectory.
+        K1: Feedback gain per joint [N·m·s/rad].
+        rate: γ [1/s].
+        duration: Time span of the reference that is sampled [s].
+        acceleration_noise: a_k per joint [rad/s²]; default none.
+
+    Returns:
+        Λ, one value per base parameter.
+    """
+    k1 = np.asarray(K1, dtype=float)
+    base = robot.base_parameters()
+    n = robot.ndof
+    noise = np.zeros(n) if acceleration_noise is None else np.asarray(acceleration_noise, dtype=float)
+    times = np.linspace(0.0, duration, 100)
+    positions, velocities, accelerations = reference.evaluate(times)
+    energy, jitter = np.zeros(base.rank), np.zeros(base.rank)
+    zero = np.zeros(n)
+    for q, dq, ddq in zip(positions, velocities, accelerations, strict=True):
+        regressor = base.reduce_regressor(robot.regressor(q, dq, dq, ddq))  # (ndof, rank)
+        energy += np.sum(regressor**2 / k1[:, None], axis=0)
+        if np.any(noise):
+            still = base.reduce_regressor(robot.regressor(q, zero, zero, zero))
+            for k in np.flatnonzero(noise):
+                push = base.reduce_regressor(robot.regressor(q, zero, zero, noise[k] * np.eye(n)[k])) - still
+                jitter += np.sum(push**2 / k1[:, None], axis=0)
+    energy /= times.shape[0]
+    jitter /= times.shape[0]
+    excited = energy >= EXCITATION_THRESHOLD * energy.max()
+    total = np.maximum(energy + jitter, ENERGY_FLOOR * float((energy + jitter).max()))
+    return np.where(excited, positive_number("rate", rate) / total, 0.0)
+
+
+def _short(values: NDArray[np.float64]) -> str:
+    return "[" + ", ".join(f"{v:.3g}" for v in values) + "]"
