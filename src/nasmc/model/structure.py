@@ -305,12 +305,13 @@ def _end_effector_joints(
 ) -> set[str]:
     """Moving joints after the wrist: see the module docstring."""
     masters = {master for master, _, _ in mimic.values()}
+    kind_of = {joint.name: joint.kind for joint in joints}
     marked: set[str] = set()
     for joint in joints:
         if not joint.moving:
             continue
         before = _path_to(joint.parent, by_child)
-        kinds = [next(j for j in joints if j.name == name).kind for name in before]
+        kinds = [kind_of[name] for name in before]
         named = any(re.search(word, joint.name, re.IGNORECASE) for word in GRIPPER_WORDS)
         after_wrist = len(before) >= MIN_ARM_JOINTS
         if (
@@ -332,11 +333,12 @@ def _candidate_tips(
 ) -> dict[str, list[str]]:
     """The tool frame of each branch of arm joints, with the branch's chain, longest first."""
     arm = [joint for joint in joints if joint.moving and joint.name not in effector]
+    # Joints with an arm joint further down their subtree (each path once: O(n²), not O(n³)).
+    above_some = {name for other in arm for name in _path_to(other.parent, by_child)}
     ends: dict[str, list[str]] = {}
     for joint in arm:
         # A branch ends at a joint with no arm joint further down its subtree.
-        below = [other for other in arm if joint.name in _path_to(other.parent, by_child)]
-        if below:
+        if joint.name in above_some:
             continue
         ends[_tool_frame(joint.child, joints)] = _path_to(joint.child, by_child)
     return dict(sorted(ends.items(), key=lambda item: -len(item[1])))

@@ -119,6 +119,8 @@ def load_urdf_model(
         else:
             failure = None
     logged = _parser_errors(log.text)
+    if failure is None:
+        check_model_size(model.nv, path)  # before anything else allocates per-joint data
     if failure is not None:
         detail = "; ".join([*logged[:2], _first_line(failure)])
         raise URDFError(path, f"Pinocchio cannot read it ({detail})", fix="correct the element the parser names")
