@@ -6,7 +6,7 @@ import argparse
 
 from ..errors import ParameterError
 from ..model.catalog import resolve_robot
-from .common import add_command
+from .common import add_command, progress_for
 
 
 def _add_animate(parser: argparse.ArgumentParser) -> None:
@@ -33,7 +33,9 @@ def _run_animate(args: argparse.Namespace) -> int:
             raise ParameterError(
                 "--out", str(out), "is the result file itself; the animation is an .html file beside it"
             )
-        print(animation.animate(result, out, force=args.force, **options))
+        with progress_for(args).phase("animation", total=1, unit="file") as phase:
+            written = animation.animate(result, out, force=args.force, progress=phase.fraction, **options)
+        print(written)
     if args.live:
         with animation.serve(result, **options) as viewer:
             print(f"live viewer: {viewer.url} (Ctrl-C to stop)", flush=True)
