@@ -24,6 +24,7 @@ from .control import (
     SlotineLi,
 )
 from .errors import (
+    CallbackError,
     CompiledCoreWarning,
     DesignWarning,
     DimensionError,
@@ -32,6 +33,8 @@ from .errors import (
     NasmcError,
     NasmcWarning,
     NonFiniteError,
+    OutputError,
+    OutputExistsError,
     ParameterError,
     ResultFileError,
     SimulationError,
@@ -80,6 +83,7 @@ __all__ = [
     "AdaptiveSlidingMode",
     "AmbiguousTipError",
     "BaseParameters",
+    "CallbackError",
     "CompiledCoreWarning",
     "ComputedTorque",
     "ConstantReference",
@@ -99,6 +103,8 @@ __all__ = [
     "NasmcError",
     "NasmcWarning",
     "NonFiniteError",
+    "OutputError",
+    "OutputExistsError",
     "PDGravity",
     "ParameterError",
     "PiecewiseConstant",
