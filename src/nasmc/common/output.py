@@ -194,10 +194,11 @@ def _check_existing_folder(target: Path, force: bool, names: Collection[str]) ->
         raise _os_error(target, error) from None
     if not entries:
         return
-    ours = [name for name in entries if name in names]
-    others = [name for name in entries if name not in names]
+    ours = [name for name in entries if name in names and (target / name).is_file()]
+    others = [name for name in entries if name not in ours]
     if others:
-        shown = ", ".join(others[:3]) + (" ..." if len(others) > 3 else "")
+        shown = ", ".join(f"{name}/" if (target / name).is_dir() else name for name in others[:3])
+        shown += " ..." if len(others) > 3 else ""
         raise OutputError(
             target,
             f"the folder holds files nasmc did not write ({shown})",
