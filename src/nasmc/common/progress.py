@@ -21,6 +21,7 @@ Example::
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 import time
 from collections.abc import Iterator
@@ -58,7 +59,9 @@ class Phase:
                 desc=f"{owner.label}: {name}",
                 unit=unit,
                 file=owner.stream,
-                dynamic_ncols=True,
+                dynamic_ncols=_has_width(owner.stream),
+                ncols=None if _has_width(owner.stream) else 100,  # a terminal of unknown size
+                nrows=None if _has_width(owner.stream) else 24,  # (tqdm would hide every bar there)
                 leave=True,
                 bar_format="{desc} {percentage:3.0f}%|{bar}| {n:.4g}/{total:.4g} {unit} [{elapsed}<{remaining}]",
             )
@@ -173,6 +176,14 @@ class Progress:
         """Write one line (nothing when silent)."""
         if self.mode is not None:
             print(line, file=self.stream, flush=True)
+
+
+def _has_width(stream: TextIO) -> bool:
+    """Whether the stream is a terminal that reports a width (a bare pty reports 0 columns)."""
+    try:
+        return os.get_terminal_size(stream.fileno()).columns > 0
+    except (AttributeError, OSError, ValueError):
+        return False
 
 
 def _is_terminal(stream: TextIO) -> bool:
