@@ -67,6 +67,17 @@ def assert_refused(status: int, stderr: str, *fragments: str, expected_status: i
     return line
 
 
+def assert_interrupted(status: int, stderr: str, signal_number: int) -> None:
+    """The one line of an interrupted command, exit status 128 + the signal's number, no traceback."""
+    import signal
+
+    assert "Traceback" not in stderr, stderr
+    name = signal.Signals(signal_number).name
+    lines = [line for line in stderr.splitlines() if "interrupted" in line or ": error: " in line]
+    assert lines == [lines[0]] and f"interrupted ({name})" in lines[0], stderr
+    assert status == 128 + signal_number, (status, stderr)
+
+
 def assert_no_leftovers(folder: Path) -> None:
     """Nothing half-written beside or inside an output: no hidden partial, old or .part files."""
     leftovers = [
