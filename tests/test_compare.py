@@ -61,13 +61,17 @@ def test_compare_table_has_a_line_per_controller_and_joint(capsys):
 
 
 def test_a_diverging_controller_is_a_row_not_a_crash(capsys):
-    # The paper's gains at 500 Hz: far too slow a loop for them on this light arm.
-    assert main(["compare", "--robot", "two_link", "--duration", "1", "--rate", "500", "--json"]) == 0
-    rows = json.loads(capsys.readouterr().out)["rows"]
+    # The paper's gains at 500 Hz: far too slow a loop for them on this light arm. The JSON is
+    # complete, and the exit status is 1 (issue 10: a diverged controller is a failed check).
+    assert main(["compare", "--robot", "two_link", "--duration", "1", "--rate", "500", "--json"]) == 1
+    captured = capsys.readouterr()
+    rows = json.loads(captured.out)["rows"]
+    assert "diverged" in captured.err
     diverged = [row for row in rows if row["status"] == "diverged"]
     assert diverged, "expected at least one diverging law"
     for row in diverged:
         assert set(row) == set(FIELDS)
+        assert row["diverged"] is True and row["cause"]
         assert row["diverged_at_s"] > 0 and "diverged" in row["message"]
         assert row["err_max_deg"] is None and row["parameter_error"] is None
     table = nasmc.compare.format_table(compare(scenario(load("two_link"), duration=1.0, control_rate=500.0)))

@@ -7,7 +7,10 @@ import json
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from ..common.progress import Progress
+from ..errors import ParameterError
 from ..model.catalog import examples, resolve_robot
 
 if TYPE_CHECKING:
@@ -68,6 +71,19 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: the scenario's)")
     parser.add_argument("--rate", type=float, default=None, help="control rate [Hz] (default: the scenario's)")
     parser.add_argument("--gains", default=None, help="a gains file (from nasmc tune) for its controller")
+    parser.add_argument(
+        "--lock",
+        action="append",
+        default=[],
+        metavar="JOINT[=VALUE]",
+        help="lock a joint at VALUE [rad or m] (default a safe position inside its limits); repeatable",
+    )
+    parser.add_argument(
+        "--unlock-all",
+        action="store_true",
+        help="control every joint of the URDF (by default gripper, finger and side-branch joints are locked)",
+    )
+    parser.add_argument("--tip", default=None, metavar="FRAME", help="the tool frame (a link), e.g. one arm of two")
     parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
 
 
@@ -75,10 +91,44 @@ def scenario_from(args: argparse.Namespace) -> Scenario:
     """The scenario the parsed options of :func:`add_scenario_arguments` name."""
     from ..studies.scenarios import scenario
 
-    robot = resolve_robot(args.robot)
-    chosen = scenario(robot, kind=args.scenario, derived=args.derived, duration=args.duration, control_rate=args.rate)
+    locks = parse_locks(getattr(args, "lock", []))
+    unlock_all = bool(getattr(args, "unlock_all", False))
+    robot = resolve_robot(args.robot, locked_joints=locks, unlock_all=unlock_all, tip=getattr(args, "tip", None))
+    chosen = scenario(
+        robot,
+        kind=args.scenario,
+        derived=args.derived,
+        duration=args.duration,
+        control_rate=args.rate,
+        arm_only=not unlock_all,
+    )
     if getattr(args, "gains", None):
         from ..studies.tuning import apply_gains
 
         chosen = apply_gains(chosen, args.gains)
     return chosen
+
+
+def parse_locks(values: list[str]) -> dict[str, float | None]:
+    """``--lock JOINT[=VALUE]`` options as {joint: position or None}.
+
+    Raises:
+        ParameterError: A value that is not a finite number, or an empty joint name.
+    """
+    locks: dict[str, float | None] = {}
+    for text in values:
+        joint, _, value = text.partition("=")
+        joint = joint.strip()
+        if not joint:
+            raise ParameterError("--lock", text, "write JOINT or JOINT=VALUE, e.g. --lock gripper=0.0")
+        if not value:
+            locks[joint] = None
+            continue
+        try:
+            number = float(value)
+        except ValueError:
+            raise ParameterError("--lock", text, "VALUE must be a number [rad or m], e.g. --lock gripper=0.0") from None
+        if not np.isfinite(number):
+            raise ParameterError("--lock", text, "VALUE must be finite")
+        locks[joint] = number
+    return locks

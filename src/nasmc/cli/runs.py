@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from .common import CONTROLLER_NAMES, add_command, add_scenario_arguments, json_report, progress_for, scenario_from
 
 
 def _add_run(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser)
-    parser.add_argument("--controller", required=True, help=f"one of {', '.join(CONTROLLER_NAMES)}")
+    parser.add_argument(
+        "--controller",
+        default="adaptive_sliding_mode",
+        help=f"one of {', '.join(CONTROLLER_NAMES)} (default adaptive_sliding_mode, the paper's law)",
+    )
     parser.add_argument("--out", default=None, help="folder for result.npz and figures (default run_ROBOT_CONTROLLER)")
     parser.add_argument("--force", action="store_true", help="overwrite the files of an earlier run in --out")
 
@@ -53,8 +58,11 @@ def _run_compare(args: argparse.Namespace) -> int:
     if args.json:
         report = comparison.to_dict()
         print(json_report(args, report.pop("robot"), report.pop("scenario"), **report))
-        return 0
-    print(comparison.format_table())
+    else:
+        print(comparison.format_table())
+    if comparison.diverged:  # the table is written; the exit status says a run failed
+        print(f"nasmc compare: diverged: {', '.join(comparison.diverged)} (causes in the table)", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 from ..errors import NasmcError, UnknownNameError
 from .robot import Robot
+from .structure import arm_structure, load_arm, read_joints
 from .urdf import example_robot_data_share
 
 
@@ -93,15 +95,73 @@ def load_example(name: str) -> Robot:
     return Robot.from_urdf(path, locked_joints=example.locked_joints, gravity=example.gravity, name=name)
 
 
-def resolve_robot(name_or_path: str) -> Robot:
-    """An example robot by name, or a robot loaded from a URDF path (for the command line).
+def resolve_robot(
+    name_or_path: str,
+    *,
+    locked_joints: Mapping[str, float | None] | None = None,
+    unlock_all: bool = False,
+    tip: str | None = None,
+) -> Robot:
+    """An example robot by name, or the arm of a URDF path (for the command line).
+
+    A URDF path is loaded as an arm (:func:`nasmc.model.structure.load_arm`): its end-effector
+    joints and side branches are locked at a safe position, unless ``unlock_all``.
+
+    Args:
+        name_or_path: An example name or a URDF path.
+        locked_joints: Joints to lock, with their positions [rad or m]; None for a safe one.
+        unlock_all: Lock only ``locked_joints`` (and mimic joints with their master).
+        tip: The tool frame (a link name).
 
     Raises:
-        UnknownNameError: Neither an example name nor an existing file.
+        UnknownNameError: Neither an example name nor an existing file, or an unknown joint or tip.
+        AmbiguousTipError: The URDF has several arms and no ``tip`` names one.
     """
-    if name_or_path in EXAMPLES:
+    given = dict(locked_joints or {})
+    if name_or_path in EXAMPLES and not given and not unlock_all and tip is None:
         return load_example(name_or_path)
-    path = Path(name_or_path)
-    if path.suffix.lower() == ".urdf" or path.exists():
-        return Robot.from_urdf(path)
-    raise UnknownNameError("robot (an example name or a URDF path)", name_or_path, examples())
+    if name_or_path in EXAMPLES:
+        example = EXAMPLES[name_or_path]
+        path = example_urdf(name_or_path)
+        given = {**dict.fromkeys(example.locked_joints, 0.0), **given}
+        options: dict[str, object] = {"gravity": example.gravity, "name": name_or_path}
+    else:
+        path = Path(name_or_path)
+        if not (path.suffix.lower() == ".urdf" or path.exists()):
+            raise UnknownNameError("robot (an example name or a URDF path)", name_or_path, examples())
+        options = {}
+    positions = _lock_values(path, given, tip)
+    if unlock_all:
+        return Robot.from_urdf(path, locked_joints=positions, tip=tip, **options)  # type: ignore[arg-type]
+    return load_arm(path, tip=tip, locked_joints=positions, **options)
+
+
+def _lock_values(path: Path, given: Mapping[str, float | None], tip: str | None) -> dict[str, float]:
+    """Positions of the joints to lock: the given ones, a safe one inside the limits where None."""
+    if all(value is not None for value in given.values()):
+        return {joint: float(value) for joint, value in given.items()}  # type: ignore[arg-type]
+    _, joints, _ = read_joints(path)
+    names = [joint.name for joint in joints if joint.moving]
+    for joint in given:
+        if joint not in names:
+            raise UnknownNameError("joint to lock (--lock)", joint, names)
+    structure = arm_structure(path, tip) if tip is not None or _single_arm(path) else None
+    result = {}
+    for joint, value in given.items():
+        if value is None:
+            value = structure.safe_position(joint) if structure is not None else _inside(joints, joint)
+        result[joint] = float(value)
+    return result
+
+
+def _single_arm(path: Path) -> bool:
+    try:
+        arm_structure(path)
+    except NasmcError:
+        return False
+    return True
+
+
+def _inside(joints: list, joint: str) -> float:  # type: ignore[type-arg]
+    info = next(item for item in joints if item.name == joint)
+    return 0.0 if info.lower <= 0.0 <= info.upper else 0.5 * (info.lower + info.upper)

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import MimicJointError, ModelError, UnknownNameError, URDFError
+from .urdf import check_urdf, urdf_file
 
 if TYPE_CHECKING:
     from .robot import Robot
@@ -138,8 +139,17 @@ class ArmStructure:
 
 
 def read_joints(path: str | Path) -> tuple[str, list[UrdfJoint], list[str]]:
-    """The robot name, the joints and the link names of a URDF (checked before by :func:`check_urdf`)."""
-    root = ET.parse(path).getroot()
+    """The robot name, the joints and the link names of a URDF.
+
+    Raises:
+        URDFError: The file is missing, not a file, or not valid XML (:func:`nasmc.model.urdf.check_urdf`).
+    """
+    path = urdf_file(path)
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError):
+        check_urdf(path)  # raises the readable error, with the line
+        raise
     joints = []
     for element in root.findall("joint"):
         limit, mimic = element.find("limit"), element.find("mimic")

@@ -22,6 +22,7 @@ from ..compiled.laws import compiled_arm, compiled_law
 from ..control import AdaptiveSlidingMode, ComputedTorque, PDGravity, SlidingMode, SlotineLi
 from ..control.base import Controller
 from .checks import non_finite_torque
+from .diagnosis import run_seen
 from .divergence import divergence_error
 
 if TYPE_CHECKING:
@@ -81,7 +82,15 @@ def run_compiled(plan: RunPlan, logs: RunLogs, progress: Callable[[float], None]
         plant = plants[run.plant_index]
         q, dq = logs.q[k + 1], logs.dq[k + 1]
         raise non_finite_torque(controller, logs.tau[k], k * plan.period) or divergence_error(
-            plant, controller, (k + 1) * plan.period, q, dq, plan.bound, plan.control_rate, logs.q[0]
+            plant,
+            controller,
+            (k + 1) * plan.period,
+            q,
+            dq,
+            plan.bound,
+            plan.control_rate,
+            logs.q[0],
+            run_seen(plan, logs, k, plant),
         )
     if progress is not None:
         progress(1.0)

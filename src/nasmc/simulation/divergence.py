@@ -8,6 +8,7 @@ from numpy.typing import NDArray
 from ..control.base import Controller
 from ..errors import SimulationError
 from ..model.robot import Robot
+from .diagnosis import RunSeen, diagnose
 
 
 def divergence_error(
@@ -19,8 +20,13 @@ def divergence_error(
     bound: float,
     control_rate: float,
     q_start: NDArray[np.float64],
+    seen: RunSeen | None = None,
 ) -> SimulationError:
-    """The :class:`SimulationError` of a run whose state left the bound at time ``t`` [s]."""
+    """The :class:`SimulationError` of a run whose state left the bound at time ``t`` [s].
+
+    With ``seen`` (what the run showed), the cause and its remedy come from
+    :func:`nasmc.simulation.diagnosis.diagnose`.
+    """
     bad = ~np.isfinite(dq) | ~np.isfinite(q) | (np.abs(dq) > bound)
     joint = int(np.argmax(bad)) if bad.any() else int(np.argmax(np.abs(dq)))
     name = robot.joint_names[joint]
@@ -28,6 +34,11 @@ def divergence_error(
         "became non-finite" if not np.isfinite(dq[joint]) else f"reached {abs(dq[joint]):.3g} rad/s (bound {bound:g})"
     )
     message = f"simulation diverged at t = {t:.6g} s: the velocity of {name} {what}. "
+    if seen is not None:
+        cause, text, remedy = diagnose(seen)
+        return SimulationError(
+            message + f"Likely cause ({cause}): {text}", time=t, joint=name, cause=cause, remedy=remedy
+        )
     rate = controller.closed_loop_rate(q_start)
     if rate is not None:
         product = rate / control_rate

@@ -26,6 +26,7 @@ from ..signals.references import Reference
 from ..signals.sensing import Sensor
 from .checks import checked_noise, controller_step, evaluated_disturbance, evaluated_reference, non_finite_torque
 from .compiled_loop import run_compiled
+from .diagnosis import run_seen
 from .divergence import divergence_error
 from .inputs import (
     JointLimitWarning,
@@ -294,7 +295,15 @@ def run_loop(plan: RunPlan, logs: RunLogs, progress: Callable[[float], None] | N
                 q, dq = q_next, dq_next
         if not fastest <= plan.bound:  # also catches NaN
             raise non_finite_torque(controller, tau, k * period) or divergence_error(
-                plant, controller, (k + 1) * period, q, dq, plan.bound, plan.control_rate, q_log[0]
+                plant,
+                controller,
+                (k + 1) * period,
+                q,
+                dq,
+                plan.bound,
+                plan.control_rate,
+                q_log[0],
+                run_seen(plan, logs, k, plant),
             )
         if progress is not None and k % report_every == 0:
             progress(k / steps)

@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from ..common.output import check_folder_target, output_folder
 from ..common.progress import Progress
-from ..errors import ParameterError, SimulationError, UnknownNameError
+from ..errors import CallbackError, ParameterError, SimulationError, UnknownNameError
 from ..results.result import Result
 from ..simulation.simulator import simulate
 from .comparison_table import METRIC_COLUMNS, format_metrics, format_table, plot_comparison
@@ -75,6 +75,8 @@ JOINT_FIELDS = (
 FIELDS = (
     "controller",
     "status",
+    "diverged",
+    "cause",
     "message",
     "diverged_at_s",
     "joint_names",
@@ -107,6 +109,7 @@ class ComparisonRow:
         us_per_call: Mean time of one controller call [µs], or None.
         diverged_at_s: When the run diverged [s], or None.
         message: Why it diverged, or ``""``.
+        cause: The diagnosed cause of a divergence (``nasmc.simulation.diagnosis.CAUSES``), or ``""``.
         result: The run, or None if it diverged.
     """
 
@@ -124,6 +127,7 @@ class ComparisonRow:
     us_per_call: float | None = None
     diverged_at_s: float | None = None
     message: str = ""
+    cause: str = ""
     result: Result | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -136,6 +140,8 @@ class ComparisonRow:
         values: dict[str, Any] = {
             "controller": self.controller,
             "status": "diverged" if self.diverged else "ok",
+            "diverged": self.diverged,
+            "cause": self.cause,
             "message": self.message,
             "diverged_at_s": self.diverged_at_s,
             "joint_names": list(self.joint_names),
@@ -178,6 +184,11 @@ class Comparison:
     def format_table(self) -> str:
         """The comparison as a text table, one line per controller and joint."""
         return format_table(self)
+
+    @property
+    def diverged(self) -> list[str]:
+        """The controllers whose run diverged."""
+        return [row.controller for row in self.rows if row.diverged]
 
 
 def run_controller(scenario: Scenario, name: str, progress: Callable[[float], None] | None = None) -> Result:
@@ -265,14 +276,15 @@ def compare(
         try:
             with progress.phase(f"simulate {name}", total=scenario.duration, unit="s simulated") as phase:
                 result = run_controller(scenario, name, phase.fraction)
-        except SimulationError as error:
+        except (SimulationError, CallbackError) as error:
             rows.append(
                 ComparisonRow(
                     controller=name,
                     joint_names=tuple(scenario.model.joint_names),
                     error_units=_units(scenario.model.joint_kinds),
-                    diverged_at_s=float(error.time),
+                    diverged_at_s=float(error.time if error.time is not None else 0.0),
                     message=str(error),
+                    cause=getattr(error, "cause", "") or "non_finite_controller_output",
                 )
             )
             continue

@@ -1,0 +1,277 @@
+"""Why a run diverged, from what was seen, and a remedy that holds when it is followed.
+
+:func:`diagnose` looks at the run up to the step where the state left its bound and names the
+first cause that fits, in this order:
+
+- ``"non_finite_reference"``: q_d, q̇_d or q̈_d was NaN or infinite (fix the reference);
+- ``"singular_plant"``: the plant's mass matrix at the last finite state is singular or
+  massless in some joints (give them mass, or lock them: remedy ``{"lock_joints": [...]}``);
+- ``"rate_too_low"``: the controller's sampled loop, linearised at the start and at the last
+  finite state with θ̂ frozen (:mod:`nasmc.control.sampled`, with the plant's inertia), is
+  unstable at the run's rate; the remedy is the lowest rate at which it is stable with a gain
+  margin of 2 (``{"control_rate": R}``: rerun the same gains at R, e.g.
+  ``scenario.with_options(control_rate=R)``, or ``--rate R`` for derived gains, which do not
+  depend on the rate);
+- ``"gains_too_high"``: the same, when that rate is beyond :data:`MAX_SENSIBLE_RATE` or more
+  than :data:`RATE_FACTOR_FOR_GAINS` times the run's: the remedy scales the gain that sets the
+  fastest mode (``{"gain": "sigma", "scale": f}``) so the loop holds at the run's rate;
+- ``"disturbance_beyond_bound"``: the external torque exceeded the torque limit, or what the
+  linear feedback holds within 1 rad (``{"disturbance_scale": f}``);
+- ``"adaptation_too_fast"``: θ̂ moved by more than its own size (``{"Lambda_scale": f}``, the
+  scale that brings the most excited parameter's rate to a hundredth of the loop's);
+- ``"unknown"`` otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..control.base import Controller
+from ..control.sampled import feedback_matrix, lowest_rate, spectral_radius
+from ..model.robot import Robot
+
+#: The causes :func:`diagnose` names.
+CAUSES = (
+    "non_finite_reference",
+    "singular_plant",
+    "rate_too_low",
+    "gains_too_high",
+    "disturbance_beyond_bound",
+    "adaptation_too_fast",
+    "unknown",
+)
+#: Gain margin the advised rate keeps (as the derived design does).
+ADVICE_MARGIN = 2.0
+#: A needed rate above this [Hz], or this many times the run's, means the gains are the problem.
+MAX_SENSIBLE_RATE = 1e6
+RATE_FACTOR_FOR_GAINS = 100.0
+#: A mass matrix whose smallest eigenvalue is below this fraction of its largest is singular.
+SINGULAR_RATIO = 1e-12
+
+
+@dataclass(frozen=True)
+class RunSeen:
+    """What a diverged run showed, up to the step it diverged at.
+
+    Attributes:
+        plant: The plant at that step.
+        controller: The law.
+        control_rate: The rate [Hz].
+        q: Positions, shape (k + 1, n) [rad] (the last row finite).
+        q_des: The reference's positions up to that step, shape (k + 1, n) [rad].
+        dq_des: Its velocities [rad/s], ddq_des its accelerations [rad/s²], same shape.
+        ddq_des: See dq_des.
+        disturbance: The external torque applied up to that step, shape (k + 1, n) [N·m].
+        limit: The torque limit [N·m], or None.
+        theta_hat: The estimates up to that step, shape (k + 1, p), or None.
+    """
+
+    plant: Robot
+    controller: Controller
+    control_rate: float
+    q: NDArray[np.float64]
+    q_des: NDArray[np.float64]
+    dq_des: NDArray[np.float64]
+    ddq_des: NDArray[np.float64]
+    disturbance: NDArray[np.float64]
+    limit: NDArray[np.float64] | None
+    theta_hat: NDArray[np.float64] | None
+
+
+def diagnose(seen: RunSeen) -> tuple[str, str, dict[str, Any]]:
+    """The likely cause of a divergence, an explanation with its remedy, and the remedy as data.
+
+    Returns:
+        (cause, text, remedy): ``cause`` one of :data:`CAUSES`; ``remedy`` e.g.
+        ``{"control_rate": 4000.0}``.
+    """
+    for check in (_reference, _singular, _sampling, _disturbance, _adaptation):
+        found = check(seen)
+        if found is not None:
+            return found
+    return (
+        "unknown",
+        "no cause found among the reference, the plant's mass, the sampled loop, the disturbance and the "
+        "adaptation; check the controller's gains against the derived ones (nasmc.scenarios.scenario(robot))",
+        {},
+    )
+
+
+def _reference(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:
+    bad = ~np.all(np.isfinite(seen.q_des) & np.isfinite(seen.dq_des) & np.isfinite(seen.ddq_des), axis=1)
+    if not bad.any():
+        return None
+    when = int(np.argmax(bad)) / seen.control_rate
+    return "non_finite_reference", f"the reference is not finite from t = {when:g} s; fix the reference", {}
+
+
+def _singular(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:
+    q = seen.q[-1]
+    mass = seen.plant.mass_matrix(q) if np.all(np.isfinite(q)) else np.full((len(q), len(q)), np.nan)
+    if np.all(np.isfinite(mass)):
+        values, vectors = np.linalg.eigh(mass)
+        if values[0] > SINGULAR_RATIO * max(values[-1], 1e-300):
+            return None
+        direction = np.abs(vectors[:, 0])
+        joints = [name for name, x in zip(seen.plant.joint_names, direction, strict=True) if x > 0.1 * direction.max()]
+    else:  # a body without mass: Pinocchio's centre of mass m·c / m is 0 / 0
+        masses = seen.plant.parameters[0::10]
+        joints = [name for name, m in zip(seen.plant.body_names, masses, strict=True) if not m > 0]
+        joints = joints or list(seen.plant.joint_names)
+    return (
+        "singular_plant",
+        f"the plant's mass matrix is singular (joints {', '.join(joints)} move no mass); give their links mass "
+        f"(<inertial> in the URDF, or the parameters of with_parameters), or lock them (locked_joints={joints})",
+        {"lock_joints": joints},
+    )
+
+
+def _sampling(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:
+    controller = seen.controller
+    radius, needed, point = 0.0, 0.0, seen.q[0]
+    for q in (seen.q[0], seen.q[-1]):
+        if not np.all(np.isfinite(q)):
+            continue
+        model_mass = controller.robot.mass_matrix(q)
+        feedback = feedback_matrix(controller, model_mass)
+        if feedback is None:
+            return None
+        lighter = float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(seen.plant.mass_matrix(q), model_mass)))))
+        scaled = max(lighter, 1.0) * feedback
+        here = spectral_radius(scaled, 1.0 / seen.control_rate)
+        if here > radius:
+            radius, point = here, q
+        needed = max(needed, lowest_rate(scaled, ADVICE_MARGIN))
+    if radius < 1.0:
+        return None
+    rate = seen.control_rate
+    if needed > MAX_SENSIBLE_RATE or needed > RATE_FACTOR_FOR_GAINS * rate:
+        return _gains_too_high(seen, point, radius, needed)
+    advised = float(np.ceil(needed))
+    return (
+        "rate_too_low",
+        f"the control rate {rate:g} Hz is too low for these gains: the sampled loop linearised at the "
+        f"{'start' if point is seen.q[0] else 'last finite state'} has spectral radius {radius:.3g} (stable below 1); "
+        f"these gains hold from {advised:g} Hz with a gain margin of {ADVICE_MARGIN:g}: rerun them at "
+        f"control_rate={advised:g} (scenario.with_options(control_rate={advised:g}); --rate {advised:g} for derived "
+        "gains, which do not depend on the rate)",
+        {"control_rate": advised},
+    )
+
+
+def _gains_too_high(
+    seen: RunSeen, q: NDArray[np.float64], radius: float, needed: float
+) -> tuple[str, str, dict[str, Any]]:
+    """Which gain to lower, and by how much, for the loop to hold at the run's rate with the margin."""
+    controller = seen.controller
+    names = [name for name in ("sigma", "K1", "Kp", "Kd") if hasattr(controller, name)]
+    mass = controller.robot.mass_matrix(q)
+    best: tuple[str, float] = (names[0], 1.0)
+    for name in names:
+        original = np.array(getattr(controller, name), dtype=float)
+        scale = _stable_scale(controller, name, original, mass, seen.control_rate)
+        setattr(controller, name, original)
+        if scale > 0 and (best[1] == 1.0 or scale > best[1]):
+            best = (name, scale)
+    name, scale = best
+    return (
+        "gains_too_high",
+        f"the gains are too high for any sensible control rate: the sampled loop has spectral radius {radius:.3g} at "
+        f"{seen.control_rate:g} Hz and would need {needed:.3g} Hz; multiply {name} by {scale:.3g} (or use the "
+        "derived gains of nasmc.scenarios.scenario(robot))",
+        {"gain": name, "scale": scale},
+    )
+
+
+def _stable_scale(controller: Controller, name: str, original: NDArray[np.float64], mass: Any, rate: float) -> float:
+    """The largest power-of-ten scale ≤ 1 of one gain at which the loop holds with the margin (0 if none)."""
+    for exponent in range(0, 13):
+        scale = 10.0 ** (-exponent)
+        setattr(controller, name, original * scale)
+        feedback = feedback_matrix(controller, mass)
+        if feedback is not None and lowest_rate(feedback, ADVICE_MARGIN) <= rate:
+            return scale
+    return 0.0
+
+
+def _disturbance(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:
+    peak = np.abs(seen.disturbance).max(axis=0)
+    if seen.limit is not None:
+        allowed = 0.5 * seen.limit
+    else:
+        stiffness = _stiffness(seen.controller)
+        if stiffness is None:
+            return None
+        allowed = stiffness * 1.0  # what the feedback holds within 1 rad
+    beyond = peak > allowed
+    if not beyond.any():
+        return None
+    joint = int(np.argmax(peak / allowed))
+    scale = float(np.min(allowed[beyond] / peak[beyond]))
+    return (
+        "disturbance_beyond_bound",
+        f"the external torque reached {peak[joint]:.3g} N·m on {seen.plant.joint_names[joint]}, beyond the "
+        f"{allowed[joint]:.3g} N·m the {'torque limit' if seen.limit is not None else 'feedback'} can hold; scale the "
+        f"disturbance by at most {scale:.3g}",
+        {"disturbance_scale": scale},
+    )
+
+
+def _stiffness(controller: Controller) -> NDArray[np.float64] | None:
+    if hasattr(controller, "K1") and hasattr(controller, "sigma"):
+        return np.asarray(controller.K1) * np.asarray(controller.sigma)
+    if controller.name == "pd_gravity":
+        return np.asarray(controller.Kp, dtype=float)
+    return None
+
+
+def _adaptation(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:
+    if seen.theta_hat is None or not hasattr(seen.controller, "Lambda"):
+        return None
+    first, last = seen.theta_hat[0], seen.theta_hat[-1]
+    change = float(np.linalg.norm(last - first)) if np.all(np.isfinite(last)) else np.inf
+    if change <= np.linalg.norm(first) + 1e-9:
+        return None
+    scale = _adaptation_scale(seen)
+    return (
+        "adaptation_too_fast",
+        f"the estimate θ̂ moved by {change:.3g} (its initial size {np.linalg.norm(first):.3g}) before the run diverged: "
+        f"the adaptation gain Λ is too high for the loop; multiply Lambda by {scale:.3g}",
+        {"Lambda_scale": scale},
+    )
+
+
+def _adaptation_scale(seen: RunSeen) -> float:
+    """The scale of Λ that makes the most excited parameter adapt a hundred times slower than the loop."""
+    controller = seen.controller
+    q, dq_d, ddq_d = seen.q_des[0], seen.dq_des[0], seen.ddq_des[0]
+    regressor = controller.regressor(q, dq_d, dq_d, ddq_d)  # type: ignore[attr-defined]
+    excitation = np.sum(regressor**2 / np.asarray(controller.K1)[:, None], axis=0)  # type: ignore[attr-defined]
+    rate = float(np.max(np.asarray(controller.Lambda) * excitation))  # type: ignore[attr-defined]
+    loop = float(np.min(np.asarray(controller.sigma)))  # type: ignore[attr-defined]
+    if not rate > 0:
+        return 0.0
+    return float(10.0 ** np.floor(np.log10(min(1.0, 0.01 * loop / rate))))
+
+
+def run_seen(plan: Any, logs: Any, step: int, plant: Robot) -> RunSeen:
+    """What a run (``simulator.RunPlan`` and ``RunLogs``) showed up to control step ``step``."""
+    rows = slice(0, step + 1)
+    finite = np.all(np.isfinite(logs.q[: step + 2]), axis=1)
+    last = step + 1 if finite[-1] else max(int(np.flatnonzero(finite).max(initial=0)), 0)
+    return RunSeen(
+        plant=plant,
+        controller=plan.controller,
+        control_rate=plan.control_rate,
+        q=logs.q[: last + 1],
+        q_des=plan.q_des[rows],
+        dq_des=plan.dq_des[rows],
+        ddq_des=plan.ddq_des[rows],
+        disturbance=plan.applied[: (step + 1) * plan.substeps],
+        limit=plan.limit,
+        theta_hat=None if logs.theta_hat is None else logs.theta_hat[rows],
+    )

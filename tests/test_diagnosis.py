@@ -1,0 +1,108 @@
+"""Divergence, diagnosed: each cause is named from what the run showed, and following its remedy holds."""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+import pytest
+
+import nasmc
+from conftest import load
+from nasmc.scenarios import scenario
+from nasmc.simulation.diagnosis import CAUSES
+from nasmc.studies.compare import compare, run_controller
+
+
+def _diverge(chosen, name):
+    with pytest.raises(nasmc.SimulationError) as caught:
+        run_controller(chosen, name)
+    error = caught.value
+    assert error.cause in CAUSES and "Likely cause" in str(error)
+    return error
+
+
+def _with_gains(chosen, name, **changes):
+    gains = {key: dict(value) for key, value in chosen.gains.items()}
+    gains[name].update(changes)
+    return dataclasses.replace(chosen, gains=gains)
+
+
+def _holds(chosen, name):
+    result = run_controller(chosen, name)
+    assert np.all(np.isfinite(result.q))
+    return result
+
+
+@pytest.fixture(scope="module")
+def slow_panda():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", nasmc.DesignWarning)
+        return scenario(load("panda"), derived=True, duration=2.0, control_rate=120.0)
+
+
+def test_a_too_low_rate_is_diagnosed_and_the_advised_rate_holds(slow_panda):
+    error = _diverge(slow_panda, "adaptive_sliding_mode")
+    assert error.cause == "rate_too_low"
+    advised = error.remedy["control_rate"]
+    assert advised > slow_panda.control_rate and f"control_rate={advised:g}" in str(error)
+    # Followed as a user would on the command line (--rate re-derives the same gains) ...
+    with warnings.catch_warnings():  # the design covers all five laws: it asks more than this one needs
+        warnings.simplefilter("ignore", nasmc.DesignWarning)
+        followed = scenario(load("panda"), derived=True, duration=2.0, control_rate=advised)
+    np.testing.assert_allclose(
+        followed.gains["adaptive_sliding_mode"]["K1"], slow_panda.gains["adaptive_sliding_mode"]["K1"]
+    )
+    result = _holds(followed, "adaptive_sliding_mode")
+    assert np.rad2deg(np.abs(result.error)).max() < 0.5
+    # ... and in Python with the very gains that diverged.
+    _holds(slow_panda.with_options(control_rate=advised), "adaptive_sliding_mode")
+
+
+def test_gains_too_high_are_named_with_the_scale_that_holds():
+    chosen = scenario(load("two_link"), derived=True, duration=1.0)
+    sigma = np.asarray(chosen.gains["sliding_mode"]["sigma"])
+    wild = dataclasses.replace(_with_gains(chosen, "sliding_mode", sigma=(1e6 * sigma).tolist()), torque_limit=None)
+    error = _diverge(wild, "sliding_mode")
+    assert error.cause == "gains_too_high" and error.remedy["gain"] == "sigma"
+    fixed = _with_gains(wild, "sliding_mode", sigma=(1e6 * sigma * error.remedy["scale"]).tolist())
+    _holds(fixed, "sliding_mode")
+
+
+def test_a_massless_plant_is_diagnosed_and_locking_the_joint_holds():
+    robot = load("prismatic_arm")
+    chosen = scenario(robot, kind="nominal", derived=True, duration=0.5)
+    theta = robot.parameters
+    theta[-10:] = 0.0  # the last body loses its mass and inertia
+    massless = dataclasses.replace(chosen, plant=robot.with_parameters(theta))
+    error = _diverge(massless, "computed_torque")
+    assert error.cause == "singular_plant"
+    locked = nasmc.Robot.from_urdf(robot.urdf_path, locked_joints=error.remedy["lock_joints"])
+    _holds(scenario(locked, kind="nominal", derived=True, duration=0.5), "computed_torque")
+
+
+def test_a_disturbance_beyond_the_bound_is_diagnosed_and_scaling_it_holds():
+    chosen = scenario(load("two_link"), derived=True, duration=1.0)
+    push = nasmc.PiecewiseConstant([(0.2, 1.0, [1e8, 0.0])])
+    error = _diverge(dataclasses.replace(chosen, disturbance=push, torque_limit=None), "pd_gravity")
+    assert error.cause == "disturbance_beyond_bound"
+    scaled = nasmc.PiecewiseConstant([(0.2, 1.0, [1e8 * error.remedy["disturbance_scale"], 0.0])])
+    _holds(dataclasses.replace(chosen, disturbance=scaled, torque_limit=None), "pd_gravity")
+
+
+def test_a_runaway_adaptation_is_diagnosed_and_the_lower_gain_holds():
+    chosen = scenario(load("two_link"), derived=True, duration=1.0)
+    runaway = dataclasses.replace(_with_gains(chosen, "slotine_li", Lambda=1e9), torque_limit=None)
+    error = _diverge(runaway, "slotine_li")
+    assert error.cause in ("adaptation_too_fast", "rate_too_low")
+    if error.cause == "adaptation_too_fast":
+        _holds(_with_gains(runaway, "slotine_li", Lambda=1e9 * error.remedy["Lambda_scale"]), "slotine_li")
+    else:
+        _holds(runaway.with_options(control_rate=error.remedy["control_rate"]), "slotine_li")
+
+
+def test_compare_rows_carry_the_cause(slow_panda):
+    comparison = compare(slow_panda, ["adaptive_sliding_mode"])
+    row = comparison.to_list()[0]
+    assert row["diverged"] is True and row["cause"] == "rate_too_low" and row["status"] == "diverged"
