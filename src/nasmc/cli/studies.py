@@ -171,6 +171,7 @@ def _add_monte_carlo(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="paper_monte_carlo", help="study folder (default paper_monte_carlo)")
     parser.add_argument("--figure", default=None, help="box-plot PNG (default OUT/monte_carlo.png)")
     parser.add_argument("--force", action="store_true", help="start afresh in OUT and overwrite the figure")
+    parser.add_argument("--resume", action="store_true", help="continue (or re-read) the study in OUT")
     add_cluster_arguments(parser)
 
 
@@ -185,6 +186,7 @@ def _run_monte_carlo(args: argparse.Namespace) -> int:
         seed=args.seed,
         out=args.out,
         force=args.force,
+        resume=args.resume,
         workers=args.workers,
         scheduler=args.scheduler,
         progress=None if args.json else "auto",
@@ -283,6 +285,7 @@ def _add_robustness_map(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default=None, help="study folder (default robustness_map_ROBOT)")
     parser.add_argument("--figure", default=None, help="heat-map PNG (default OUT/robustness_map.png)")
     parser.add_argument("--force", action="store_true", help="start afresh in OUT and overwrite the figure")
+    parser.add_argument("--resume", action="store_true", help="continue (or re-read) the study in OUT")
     add_cluster_arguments(parser)
 
 
@@ -302,6 +305,7 @@ def _run_robustness_map(args: argparse.Namespace) -> int:
         control_rate=args.rate,
         out=out,
         force=args.force,
+        resume=args.resume,
         workers=args.workers,
         scheduler=args.scheduler,
         progress=None if args.json else "auto",

@@ -65,6 +65,7 @@ def paper_monte_carlo(
     seed: int = 0,
     out: str | None = None,
     force: bool = False,
+    resume: bool = False,
     workers: int | None = None,
     scheduler: str | None = None,
     runner: Runner | None = None,
@@ -79,6 +80,7 @@ def paper_monte_carlo(
         seed: Study seed.
         out: Study folder, or None.
         force: Start afresh in ``out``.
+        resume: Continue (or re-read) the study in ``out``.
         workers: Worker processes (see :func:`nasmc.studies.study.study`).
         scheduler: Address of an existing Dask scheduler.
         runner: An open runner to use instead.
@@ -104,7 +106,7 @@ def paper_monte_carlo(
         "factors": {"mass_scale": {"low": 1 - mass_spread, "high": 1 + mass_spread}, "vibration_seed": "spawn"},
     }
     with _runner(runner, workers, scheduler) as opened:
-        result = study(definition, out, force=force, runner=opened, progress=progress)
+        result = study(definition, out, force=force, resume=resume, runner=opened, progress=progress)
     table = result.table
     joints = paper.robot().joint_names
     single = paper.run(duration=duration or paper.DURATION).metrics().to_dict()
@@ -300,6 +302,7 @@ def robustness_map(
     control_rate: float | None = None,
     out: str | None = None,
     force: bool = False,
+    resume: bool = False,
     workers: int | None = None,
     scheduler: str | None = None,
     runner: Runner | None = None,
@@ -317,6 +320,7 @@ def robustness_map(
         control_rate: Control rate [Hz] (the scenario's by default; derived gains follow it).
         out: Study folder, or None.
         force: Start afresh in ``out``.
+        resume: Continue (or re-read) the study in ``out``.
         workers: Worker processes (see :func:`nasmc.studies.study.study`).
         scheduler: Address of an existing Dask scheduler.
         runner: An open runner to use instead.
@@ -347,7 +351,7 @@ def robustness_map(
         },
     }
     with _runner(runner, workers, scheduler) as opened:
-        result = study(definition, out, force=force, runner=opened, progress=progress)
+        result = study(definition, out, force=force, resume=resume, runner=opened, progress=progress)
     table = result.table
     masses = sorted(table["mass_scale"].unique())
     payloads = sorted(table["payload_mass"].unique())
@@ -409,8 +413,8 @@ def plot_robustness_map(report: dict[str, Any]) -> Figure:
             for j, value in enumerate(row):
                 text = "×" if not np.isfinite(value) else f"{value:.2g}"
                 axis.text(j, i, text, ha="center", va="center", fontsize=7, color="w" if np.isfinite(value) else "r")
-        axis.set_xticks(range(len(report["payload_kg"])), [f"{p:.2g}" for p in report["payload_kg"]])
-        axis.set_yticks(range(len(report["mass_scale"])), [f"{m:.2g}" for m in report["mass_scale"]])
+        axis.set_xticks(range(len(report["payload_kg"])), [f"{p:.3g}" for p in report["payload_kg"]])
+        axis.set_yticks(range(len(report["mass_scale"])), [f"{m:.3g}" for m in report["mass_scale"]])
         axis.set_xlabel("payload [kg]")
         axis.set_title(name, fontsize="medium")
     axes[0].set_ylabel("plant mass scale (1 + δ)")
