@@ -221,7 +221,7 @@ def _setup(
     if controller not in base.gains:
         raise StudyError("controller", f"{controller!r} has no gains in {base.name}")
     derived = dict(base.gains[controller])
-    keys = [key for key in SCALABLE_GAINS if key in derived and np.all(np.asarray(derived[key], dtype=float) > 0)]
+    keys = [key for key in SCALABLE_GAINS if key in derived and _scalable(derived[key])]
     common = {
         "robot": robot,
         "duration": duration,
@@ -231,6 +231,15 @@ def _setup(
         "factors": _plant_factors(base, mass_spread),
     }
     return base, derived, keys, common
+
+
+def _scalable(value: Any) -> bool:
+    """A gain a factor can tune: numbers ≥ 0, not all zero (a zero entry stays zero)."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return bool(np.all(array >= 0) and np.any(array > 0))
 
 
 def _tune_report(values: dict[str, Any], search: Any, feasible: list[Any], out: Any, force: bool) -> dict[str, Any]:
