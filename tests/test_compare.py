@@ -120,6 +120,14 @@ def test_comparison_figure(two_link):
     comparison = compare(scenario(two_link, duration=0.02), ["pd_gravity", "sliding_mode"])
     figure = plot_comparison(comparison)
     assert len(figure.axes) == 2 and len(figure.axes[0].lines) == 2
+    # Every controller its own colour and line style, drawn translucent, so none hides another.
+    styles = {(line.get_color(), line.get_linestyle()) for line in figure.axes[0].lines}
+    assert len(styles) == 2 and all(line.get_alpha() < 1 for line in figure.axes[0].lines)
+    # The payload's span is named in the legend.
+    chosen = scenario(two_link, duration=2.0)
+    labels = [text.get_text() for text in plot_comparison(compare(chosen, ["pd_gravity"])).legends[0].get_texts()]
+    assert any(label.startswith(f"payload {chosen.payload.mass:g} kg carried") for label in labels)
+    assert "pd_gravity" in labels
 
 
 def test_run_writes_result_and_figures_and_refuses_to_overwrite(tmp_path, capsys):

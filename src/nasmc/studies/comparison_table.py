@@ -116,21 +116,25 @@ def plot_comparison(comparison: Comparison) -> Figure:
         for axis in (error_axis, torque_axis):
             axis.axvspan(payload.start, end, color="0.88", zorder=0, label=label if axis is error_axis else None)
     drawn = [row for row in comparison.rows if row.result is not None]
+    floors = []
     for number, row in enumerate(drawn):
         result = row.result
         style = {"color": f"C{number}", "ls": LINE_STYLES[number % len(LINE_STYLES)], "alpha": 0.85}
         error = np.rad2deg(np.linalg.norm(result.error, axis=1))
+        floors.append(np.percentile(error[len(error) // 50 :], 1) if len(error) > 50 else error.min())
         error_axis.plot(result.t, np.maximum(error, 1e-6), lw=1.0, label=row.controller, zorder=3 + number, **style)
         times, low, mean, high = _windows(result.t, np.linalg.norm(result.tau, axis=1), TORQUE_WINDOW_S)
         torque_axis.fill_between(times, low, high, color=style["color"], alpha=0.15, lw=0, zorder=2)
         torque_axis.plot(times, mean, lw=1.0, zorder=3 + number, **style)
     error_axis.set_yscale("log")
+    if floors and min(floors) > 0:  # the start (Δq = 0 at t = 0) would stretch the log axis
+        error_axis.set_ylim(bottom=0.5 * min(floors))
     error_axis.set_ylabel("$\\|\\Delta q\\|$ [deg]")
     torque_axis.set_ylabel("$\\|\\tau\\|$ [N·m], 20 ms mean and range")
     torque_axis.set_xlabel("time [s]")
     for axis in (error_axis, torque_axis):
         axis.grid(alpha=0.3)
-    error_axis.legend(fontsize="small", ncol=2, loc="upper right")
+    figure.legend(*error_axis.get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize="small")
     return figure
 
 
