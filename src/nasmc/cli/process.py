@@ -45,14 +45,18 @@ class OneLineParser(argparse.ArgumentParser):
 class _GuardedStream:
     """Standard output whose write errors are a :class:`BrokenPipeError` or an :class:`OutputError`."""
 
-    def __init__(self, stream: TextIO) -> None:
+    def __init__(self, stream: TextIO | None) -> None:
         self._stream = stream
 
     def write(self, text: str) -> int:
+        if self._stream is None:  # started with its descriptor 1 closed (``nasmc ... >&-``)
+            raise OutputError("standard output", "it is closed", fix="run the command with an output")
         with _stdout_errors():
             return self._stream.write(text)
 
     def flush(self) -> None:
+        if self._stream is None:
+            return
         with _stdout_errors():
             self._stream.flush()
 
@@ -118,8 +122,9 @@ def run_command(label: str, command: Callable[[], int]) -> int:
         return 128 + interrupted.signal_number
     finally:
         if sys.stdout is not original:
-            with contextlib.suppress(OSError, ValueError):
-                _flush_or_silence(original)
+            if original is not None:
+                with contextlib.suppress(OSError, ValueError):
+                    _flush_or_silence(original)
             sys.stdout = original
 
 

@@ -393,7 +393,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_command(
         commands,
         "monte-carlo",
-        "the paper's study over vibration seeds and ±30 % mass: Table 2's spread beside the paper's run",
+        "the paper's study over vibration seeds and ±30 %% mass: Table 2's spread beside the paper's run",
         _add_monte_carlo,
         _run_monte_carlo,
     )
