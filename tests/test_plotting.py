@@ -27,20 +27,20 @@ def texts(figure) -> list[str]:
     return [text for text in found if text]
 
 
-def test_the_torque_axis_is_zoomed_on_the_steady_part_and_an_inset_shows_the_peak():
+def test_the_torque_axis_is_zoomed_on_the_steady_part_beside_the_start_at_full_scale():
     result = paper_run()
     figure = plotting.torque(result)
-    main_axes = [axis for axis in figure.axes if axis.get_ylabel()]
-    assert len(main_axes) == 2
-    for joint, axis in enumerate(main_axes):
+    start_panels, main_panels = figure.axes[0::2], figure.axes[1::2]  # row by row: start, main
+    assert len(main_panels) == 2
+    for joint, (start, axis) in enumerate(zip(start_panels, main_panels, strict=True)):
         low, high = axis.get_ylim()
         steady = result.tau[len(result.t) // 50 :, joint]
         peak = np.abs(result.tau[:, joint]).max()
         assert high < 0.5 * peak  # the spike is cut off here ...
         assert np.mean((steady >= low) & (steady <= high)) > 0.99  # ... and the steady part fits
-        (inset,) = axis.child_axes
-        assert inset.get_ylim()[1] >= peak  # ... and the inset shows it
-        assert "peak" in inset.get_title()
+        assert start.get_ylim()[1] >= peak  # ... and the panel beside it shows the start whole
+        assert start.get_xlim()[1] <= result.t[0] + 0.06  # (a tenth of this 0.5 s run)
+        assert "peak" in start.texts[0].get_text()
 
 
 def test_no_zoom_without_a_start_transient():
@@ -48,7 +48,7 @@ def test_no_zoom_without_a_start_transient():
     calm = result.tau.copy()
     calm[: len(calm) // 10] = calm[len(calm) // 2]  # no spike at the start
     figure = plotting.torque(_with_tau(result, calm))
-    assert all(not axis.child_axes for axis in figure.axes)
+    assert len(figure.axes) == result.ndof  # one panel per joint, no start panels
 
 
 def _with_tau(result: nasmc.Result, tau: np.ndarray) -> nasmc.Result:

@@ -69,6 +69,8 @@ def error(result: Result) -> Figure:
 ZOOM_RATIO = 3.0
 #: Share of the run taken as the start transient when zooming on the steady part.
 TRANSIENT_SHARE = 0.02
+#: Longest start shown at full scale beside the zoomed torque [s] (at most a tenth of the run).
+START_WINDOW_S = 0.1
 #: Window of the torque's moving average drawn over it [s].
 AVERAGE_WINDOW_S = 0.01
 
@@ -77,25 +79,54 @@ def torque(result: Result) -> Figure:
     """Controller torque of every joint (the paper's Figure 3).
 
     A start transient (e.g. the 243 N·m of the paper's study at t = 0) would squash the steady
-    part into a band that cannot be read: when the peak is more than :data:`ZOOM_RATIO` times
-    the steady range, each panel's axis is zoomed on the steady part and an inset shows the
-    whole run with the peak. The dark line is the 10 ms moving average of τ (its smooth part),
-    the green one τ itself (with its chattering).
+    part into a band that cannot be read: when a joint's peak is more than :data:`ZOOM_RATIO`
+    times its steady range, the figure gets a narrow panel per joint on the left with the start
+    at full scale (its peak marked), and the main panels are zoomed on the steady part. The
+    dark line is the 10 ms moving average of τ (its smooth part), the green one τ itself (with
+    its chattering).
     """
-    figure, axes = _figure(result.ndof, "Input torques $\\tau$")
+    from matplotlib.figure import Figure
+
+    steady = [_steady_range(result.tau[:, i]) for i in range(result.ndof)]
+    zoomed = any(limits is not None for limits in steady)
+    figure = Figure(figsize=(8.0 + 2.0 * zoomed, 2.2 * result.ndof + 0.6), layout="constrained")
+    grid = figure.subplots(
+        result.ndof, 2 if zoomed else 1, squeeze=False, sharex="col", width_ratios=[1, 4] if zoomed else [1]
+    )
+    figure.suptitle("Input torques $\\tau$" + (" (left: the start at full scale)" if zoomed else ""))
     average = _moving_average(result.tau, max(1, round(AVERAGE_WINDOW_S * result.control_rate)))
-    for i, axis in enumerate(axes):
+    for i in range(result.ndof):
+        axis = grid[i, -1]
         axis.plot(result.t, result.tau[:, i], color="tab:green", lw=0.4, label="$\\tau$")
         axis.plot(result.t, average[:, i], color="0.15", lw=0.8, label=f"{1000 * AVERAGE_WINDOW_S:g} ms mean")
-        axis.set_ylabel(f"{result.joint_names[i]} [N·m]")
         axis.grid(alpha=0.3)
-        steady = _steady_range(result.tau[:, i])
-        if steady is not None:
-            axis.set_ylim(*steady)
-            _peak_inset(axis, result, i)
-    axes[0].legend(loc="lower left", fontsize="small", ncol=2)
-    axes[-1].set_xlabel("time [s]")
+        if steady[i] is not None:
+            axis.set_ylim(*steady[i])
+        if zoomed:
+            _start_panel(grid[i, 0], result, i)
+        grid[i, 0].set_ylabel(f"{result.joint_names[i]} [N·m]")
+    grid[0, -1].legend(loc="upper right", fontsize="small", ncol=2)
+    for axis in grid[-1]:
+        axis.set_xlabel("time [s]")
     return figure
+
+
+def _start_panel(axis: Axes, result: Result, joint: int) -> None:
+    """The first :data:`START_WINDOW_S` of a joint's torque at full scale, its peak marked."""
+    end = result.t[0] + min(START_WINDOW_S, 0.1 * (result.t[-1] - result.t[0]))
+    rows = result.t <= end
+    values = result.tau[rows, joint]
+    peak = int(np.argmax(np.abs(values)))
+    axis.plot(result.t[rows], values, color="tab:green", lw=0.6)
+    axis.plot(result.t[rows][peak], values[peak], "o", color="tab:red", ms=3)
+    axis.annotate(
+        f"peak {values[peak]:.3g} N·m\nat t = {result.t[rows][peak]:.2g} s",
+        (result.t[rows][peak], values[peak]),
+        xytext=(0.35, 0.8),
+        textcoords="axes fraction",
+        fontsize="x-small",
+    )
+    axis.grid(alpha=0.3)
 
 
 def _steady_range(values: NDArray[np.float64]) -> tuple[float, float] | None:
@@ -110,18 +141,6 @@ def _steady_range(values: NDArray[np.float64]) -> tuple[float, float] | None:
     if peak <= ZOOM_RATIO * 0.5 * span:
         return None
     return float(low - 0.15 * span), float(high + 0.15 * span)
-
-
-def _peak_inset(axis: Axes, result: Result, joint: int) -> None:
-    """An inset in the top right corner of ``axis`` with the whole run, its peak marked."""
-    values = result.tau[:, joint]
-    peak = int(np.argmax(np.abs(values)))
-    inset = axis.inset_axes((0.72, 0.52, 0.26, 0.42))
-    inset.plot(result.t, values, color="tab:green", lw=0.4)
-    inset.plot(result.t[peak], values[peak], "o", color="tab:red", ms=3)
-    inset.set_title(f"whole run: peak {values[peak]:.3g} N·m at t = {result.t[peak]:.3g} s", fontsize="x-small")
-    inset.tick_params(labelsize="xx-small")
-    inset.grid(alpha=0.3)
 
 
 def _moving_average(values: NDArray[np.float64], window: int) -> NDArray[np.float64]:
