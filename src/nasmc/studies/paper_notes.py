@@ -9,6 +9,7 @@ module; ``docs/reproduction.md`` in the source tree is the same text, checked by
 
 from __future__ import annotations
 
+import re
 import textwrap
 from dataclasses import dataclass
 from importlib import resources
@@ -55,7 +56,7 @@ class Note:
     def format(self, width: int = WIDTH) -> str:
         """The note as text, wrapped to ``width``: ``- topic: ours …, paper …. why``."""
         text = f"- {self.topic}: ours {self.ours}, paper {self.paper}. {self.why}"
-        return textwrap.fill(text, width, subsequent_indent="  ")
+        return _fill(text, width)
 
 
 def notes(report: dict[str, Any]) -> list[Note]:
@@ -125,6 +126,15 @@ def explain(report: dict[str, Any]) -> str:
     lines = ["Why the numbers differ from the paper's:"]
     lines += [note.format() for note in notes(report)]
     errata = "- The paper's errata, corrected here: " + "; ".join(ERRATA) + "."
-    lines += [textwrap.fill(errata, WIDTH, subsequent_indent="  ")]
+    lines += [_fill(errata, WIDTH)]
     lines += [f"The full account (scenario, definitions, errata, seeds): {full_account()}"]
     return "\n".join(lines)
+
+
+def _fill(text: str, width: int) -> str:
+    """Wrap a note with a hanging indent, never between a number and its unit (``10 kHz``)."""
+    kept = _UNIT_SPACE.sub("\\1\u00a0", text)  # textwrap breaks at ASCII spaces only
+    return textwrap.fill(kept, width, subsequent_indent="  ").replace("\u00a0", " ")
+
+
+_UNIT_SPACE = re.compile(r"(\d) (?=(?:kHz|Hz|N·m|µs|ms|s|kg|°)(?:\W|$))")
