@@ -107,7 +107,7 @@ def derive_scenario(
     notes = (
         *((arm_note,) if arm_note else ()),
         payload_note,
-        f"gains by design (docs/arms.md): static error ≤ {np.rad2deg(design.static_error.max()):.3g}° against the "
+        f"gains by design (docs/arms.md): static error ≤ {design.bound_ratio:.3g} × 0.25° (0.25 mm) against the "
         "payload, ±20 % model error and 3σ of the vibration; the sampled loop stable with gain margin 2 along the "
         f"reference from {design.lowest_rate:.4g} Hz on",
         f"vibration: standard deviation {100 * loads.VIBRATION_TORQUE_FRACTION:g} % of each joint's peak ideal torque; "

@@ -8,7 +8,8 @@ The rule (``docs/arms.md`` explains it with the numbers of every arm):
 2. **Stiffness from a static error bound.** Each law's static map from a torque mismatch to
    the error is its stiffness: e = F / Kp for PD + gravity and the sliding family
    (Kp = K1 σ), e = Kp⁻¹ M̂⁻¹ F for computed torque. Each joint gets the stiffness that keeps
-   e ≤ :data:`STATIC_ERROR_DEG` (0.25°, half of the 0.5° a tracking run is judged by), but at
+   e ≤ :data:`STATIC_ERROR_DEG` (0.25°, half of the 0.5° a tracking run is judged by; 0.25 mm for
+   a prismatic joint), but at
    least the one of a bandwidth :data:`QUASI_STATIC_FACTOR` (10) times the reference's fastest
    angular frequency, so that the loop is quasi-static with respect to the reference.
 3. **The same closed-loop poles for every law.** With d_i = 1 / (M̂⁻¹)_ii, the inertia joint i
@@ -17,7 +18,9 @@ The rule (``docs/arms.md`` explains it with the numbers of every arm):
    makes the coupled loop much faster than designed), every law is given a double pole at
    −ω_i on the decoupled model, ω_i = √(Kp_i / d_i): PD + gravity Kp = ω²d, Kd = 2ωd;
    the sliding family σ = ω, K1 = ωd (τ ∋ M̂ σ Δq̇ + K1 η, so (d s + K1)(s + σ) = d (s + ω)²);
-   computed torque Kp = ω², Kd = 2ω per unit inertia. These gains do not depend on the
+   computed torque Kp = ω², Kd = 2ω per unit inertia, with one ω for all joints (the largest
+   its bound asks: its feedback goes through M̂, and under a payload M_p⁻¹ M̂ diag(ω²) can be
+   unstable for unequal ω; seen on so101). These gains do not depend on the
    control rate, so the rate advice below holds when it is followed.
 4. **Stability of the sampled loop, with a margin.** The discrete-time error dynamics of each
    law, linearised at :data:`DESIGN_SAMPLES` points along the reference
@@ -55,8 +58,9 @@ from ...model.robot import Robot
 from ...signals.references import Reference
 from .loads import VIBRATION_SAMPLE_TIME, VIBRATION_SIGMAS
 
-#: The static error bound each joint's stiffness is designed for [deg].
+#: The static error bound each joint's stiffness is designed for [deg], and for prismatic joints [mm].
 STATIC_ERROR_DEG = 0.25
+STATIC_ERROR_MM = 0.25
 #: The sampled loop must stay stable with the plant this many times lighter than the model.
 GAIN_MARGIN = 2.0
 #: Lowest designed bandwidth, in multiples of the reference's fastest angular frequency.
@@ -106,6 +110,7 @@ class GainDesign:
         start_torque: 1.2 × |τ_model| of the first period [N·m].
         peak_torque: The loaded plant's peak ideal torque along the reference [N·m].
         effort: The URDF's effort limits [N·m] (inf where none).
+        error_target: The static error bound designed for, per joint [rad or m].
     """
 
     control_rate: float
@@ -121,6 +126,7 @@ class GainDesign:
     start_torque: NDArray[np.float64]
     peak_torque: NDArray[np.float64]
     effort: NDArray[np.float64]
+    error_target: NDArray[np.float64]
 
     @property
     def lowest_rate(self) -> float:
@@ -138,6 +144,12 @@ class GainDesign:
         return bool(np.all(self.start_torque <= self.effort) and np.all(self.peak_torque <= self.effort))
 
     @property
+    def bound_ratio(self) -> float:
+        """The worst joint's static error bound over the design's (≤ 1 when met), over all laws."""
+        worst = np.maximum(self.static_error, self.static_error_computed_torque)
+        return float(np.max(worst / self.error_target))
+
+    @property
     def worst_radius(self) -> float:
         """The largest spectral radius of any law at the control rate (nominal plant)."""
         return max(self.spectral_radius.values())
@@ -147,9 +159,8 @@ class GainDesign:
         radius = ", ".join(f"{family} {value:.4f}" for family, value in self.spectral_radius.items())
         margin = ", ".join(f"{family} {value:.4f}" for family, value in self.margin_radius.items())
         lines = [
-            f"static error bound {np.rad2deg(self.static_error.max()):.3g}° (computed torque "
-            f"{np.rad2deg(self.static_error_computed_torque.max()):.3g}°) against the payload, ±20 % model error "
-            f"and 3σ of the vibration (design {STATIC_ERROR_DEG:g}°)",
+            f"static error bound, worst joint, {self.bound_ratio:.3g} × the design's {STATIC_ERROR_DEG:g}° "
+            f"({STATIC_ERROR_MM:g} mm for a slide) against the payload, ±20 % model error and 3σ of the vibration",
             f"ω/2π per joint {_short(self.omega / (2 * np.pi))} Hz (computed torque "
             f"{_short(self.omega_computed_torque / (2 * np.pi))} Hz)",
             f"sampled loop at {self.control_rate:g} Hz: spectral radius {radius}; with the plant "
@@ -182,6 +193,13 @@ def round_rate(rate: float, minimum: float = MIN_DERIVED_RATE) -> float:
     return float(min(step * decade for step in _ROUND_STEPS if step * decade >= target * (1 - 1e-12)))
 
 
+def static_error_bound(robot: Robot) -> NDArray[np.float64]:
+    """The design's static error per joint: :data:`STATIC_ERROR_DEG` [rad], :data:`STATIC_ERROR_MM` for a slide [m]."""
+    return np.array(
+        [1e-3 * STATIC_ERROR_MM if kind == "prismatic" else np.deg2rad(STATIC_ERROR_DEG) for kind in robot.joint_kinds]
+    )
+
+
 def design_frequencies(
     robot: Robot,
     positions: NDArray[np.float64],
@@ -202,12 +220,14 @@ def design_frequencies(
         d [kg·m²], ω [rad/s], ω of computed torque [rad/s].
     """
     inertia = np.mean([1.0 / np.diag(np.linalg.inv(robot.mass_matrix(q))) for q in positions], axis=0)
-    error = np.deg2rad(STATIC_ERROR_DEG)
+    error = static_error_bound(robot)
     floor = QUASI_STATIC_FACTOR * fastest_reference
     # A joint must hold its own torque mismatch and the acceleration that the mismatch of all
     # joints gives it through M̂⁻¹ (a light wrist is shaken by the shoulder's transients).
     omega = np.maximum(np.sqrt(np.maximum(forcing / inertia, forcing_acceleration) / error), floor)
-    omega_ct = np.maximum(np.sqrt(forcing_acceleration / error), floor)
+    # One ω for computed torque: its feedback goes through M̂, and with the plant's M_p ≠ M̂ (a
+    # payload) the loop matrix M_p⁻¹ M̂ ω² keeps real positive eigenvalues only for equal ω.
+    omega_ct = np.full(robot.ndof, np.max(np.maximum(np.sqrt(forcing_acceleration / error), floor)))
     return inertia, omega, omega_ct
 
 
@@ -283,6 +303,7 @@ def evaluate_design(
         start_torque=1.2 * np.abs(robot.inverse_dynamics(q0, np.zeros_like(dq0), ddq0)),
         peak_torque=peak_torque,
         effort=robot.limits.effort,
+        error_target=static_error_bound(robot),
     )
 
 
