@@ -95,3 +95,18 @@ def whole_number(argument: str, value: object, minimum: int = 0) -> int:
     if value < minimum:
         raise ParameterError(argument, value, f"expected a whole number >= {minimum}")
     return int(value)
+
+
+def as_times(argument: str, value: object) -> NDArray[np.float64]:
+    """Times as a vector of finite numbers [s] (one time becomes a vector of one), or a clear error."""
+    if value is None or isinstance(value, str | bytes):
+        raise ParameterError(argument, value, "expected times in seconds (numbers)")
+    try:
+        array = np.atleast_1d(np.asarray(value, dtype=np.float64))
+    except (TypeError, ValueError):
+        raise ParameterError(argument, value, "expected times in seconds (numbers)") from None
+    if array.ndim != 1:
+        raise DimensionError(argument, (array.size,), array.shape, "give a vector of times")
+    if not np.all(np.isfinite(array)):
+        raise NonFiniteError(argument)
+    return array

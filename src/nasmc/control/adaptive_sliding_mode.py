@@ -99,7 +99,12 @@ class AdaptiveSlidingMode(Controller):
     def _initial_estimate(self, theta0: npt.ArrayLike | None, count: int) -> NDArray[np.float64]:
         if theta0 is None:
             return np.zeros(count)
-        theta = np.asarray(theta0, dtype=float)
+        try:
+            theta = np.asarray(theta0, dtype=float) if not isinstance(theta0, str | bytes) else None
+        except (TypeError, ValueError):
+            theta = None
+        if theta is None:
+            raise ParameterError("theta0", theta0, "expected numbers (standard or base parameters), or None")
         if self.base is not None and theta.shape == (self.robot.parameter_count,):
             theta = self.base.from_standard(theta)
         if theta.shape != (count,):

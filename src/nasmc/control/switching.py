@@ -35,7 +35,9 @@ def switching_function(
         if boundary is not None:
             raise ParameterError("boundary", boundary, 'only "sat" and "tanh" switching take a boundary')
         return np.sign, None
-    if boundary is None or not (np.isfinite(boundary) and boundary > 0):
+    if isinstance(boundary, str | bytes | bool) or not isinstance(boundary, int | float | np.number):
+        raise ParameterError("boundary", boundary, f'"{kind}" switching needs a positive boundary width [rad/s]')
+    if not (np.isfinite(boundary) and boundary > 0):
         raise ParameterError("boundary", boundary, f'"{kind}" switching needs a positive boundary width')
     width = float(boundary)
     if kind == "sat":

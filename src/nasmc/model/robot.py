@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     from .base_parameters import BaseParameters
 
-from ..common.validation import as_array, finite_number
+from ..common.validation import as_array, finite_number, positive_number, whole_number
 from ..errors import ModelError, ParameterError, UnknownNameError
 from .compiled_calls import compiled_call
 from .size import check_model_size
@@ -421,6 +421,8 @@ class Robot:
         """
         from .base_parameters import base_parameters
 
+        samples, seed = whole_number("samples", samples, minimum=1), whole_number("seed", seed)
+        tolerance = positive_number("tolerance", tolerance)
         key = (samples, seed, tolerance)
         if key not in self._base_parameters:
             self._base_parameters[key] = base_parameters(self, samples=samples, seed=seed, tolerance=tolerance)
@@ -436,6 +438,8 @@ class Robot:
         Returns:
             q, dq, ddq, each of shape (ndof,).
         """
+        if not isinstance(rng, np.random.Generator):
+            raise ParameterError("rng", type(rng).__name__, "pass a numpy.random.Generator (np.random.default_rng())")
         limits = self.limits
         lower = np.where(np.isfinite(limits.lower), limits.lower, -np.pi)
         upper = np.where(np.isfinite(limits.upper), limits.upper, np.pi)
@@ -460,6 +464,10 @@ def _load(
     tip: str | None,
 ) -> Robot:
     """The body of :meth:`Robot.from_urdf`."""
+    if name is not None and not isinstance(name, str):
+        raise ParameterError("name", name, "a robot's name is text")
+    if isinstance(package_dirs, str | bytes | Path) or not isinstance(package_dirs, Iterable):
+        raise ParameterError("package_dirs", package_dirs, "give a list of folders (for one folder: [folder])")
     gravity = finite_number("gravity", gravity)
     if gravity < 0:
         raise ParameterError("gravity", gravity, "it is a magnitude along -z; pass a value >= 0")

@@ -140,6 +140,10 @@ def compute_metrics(
     Returns:
         The metrics, over all M control steps of the run (Eq. 23–25).
     """
+    from .result import Result
+
+    if not isinstance(result, Result):
+        raise ParameterError("result", type(result).__name__, "pass a nasmc.Result (the run of simulate)")
     prismatic = _prismatic_joints(result)
     scale = np.where(prismatic, 1000.0, 180.0 / np.pi)
     error = result.error * scale

@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
+from ..common.validation import as_times, finite_number, whole_number
 from ..errors import DimensionError, NonFiniteError, ParameterError
 
 
@@ -37,12 +38,12 @@ class Disturbance(ABC):
 
     def __call__(self, t: float) -> NDArray[np.float64]:
         """The torque at one time t [s], shape (ndof,) [N·m]."""
-        return self.torque(np.array([float(t)]))[0]
+        return self.torque(np.array([finite_number("t", t)]))[0]
 
     def __add__(self, other: Disturbance) -> Disturbance:
         """The sum of two disturbances."""
         if not isinstance(other, Disturbance):
-            return NotImplemented
+            raise ParameterError("other", type(other).__name__, "only a Disturbance can be added to a Disturbance")
         return Sum(self, other)
 
 
@@ -93,6 +94,8 @@ class GaussianVibration(Disturbance):
             seed: Seed of the random samples.
             mean: Mean per joint [N·m]; the paper's is 0.
         """
+        if variance is None or isinstance(variance, str | bytes):
+            raise ParameterError("variance", variance, "expected a variance per joint [(N·m)²]")
         variance = np.atleast_1d(np.asarray(variance, dtype=float))
         if not np.all(np.isfinite(variance)):
             raise NonFiniteError("variance")
@@ -102,7 +105,7 @@ class GaussianVibration(Disturbance):
             raise ParameterError("sample_time", sample_time, "must be a positive time [s]")
         self.variance = variance
         self.sample_time = float(sample_time)
-        self.seed = int(seed)
+        self.seed = whole_number("seed", seed)
         self.mean = np.broadcast_to(np.asarray(mean, dtype=float), variance.shape).copy()
         self._generator = np.random.default_rng(self.seed)
         self._samples = np.zeros((0, variance.shape[0]))
@@ -122,7 +125,7 @@ class GaussianVibration(Disturbance):
 
     def torque(self, times: npt.ArrayLike) -> NDArray[np.float64]:
         """The held sample of each time's period, (N, ndof) [N·m]; zero before t = 0."""
-        t = np.asarray(times, dtype=float)
+        t = as_times("times", times)
         # The small offset keeps t = k·sample_time computed in floating point in period k.
         index = np.floor(t / self.sample_time + 1e-9).astype(np.int64)
         values = self.samples(int(index.max(initial=-1)) + 1) if index.size else np.zeros((0, self.ndof))
@@ -179,7 +182,7 @@ class PiecewiseConstant(Disturbance):
 
     def torque(self, times: npt.ArrayLike) -> NDArray[np.float64]:
         """The torque at the given times, (N, ndof) [N·m]."""
-        t = np.asarray(times, dtype=float)
+        t = as_times("times", times)
         out = np.zeros((t.shape[0], self.ndof))
         last = len(self.intervals) - 1
         for i, (start, end, value) in enumerate(self.intervals):
@@ -198,8 +201,10 @@ class FunctionDisturbance(Disturbance):
             function: τ_d(t) [N·m], returning ndof values for a time t [s].
             ndof: Number of joints.
         """
+        if not callable(function):
+            raise ParameterError("function", type(function).__name__, "pass a function of time t [s] -> torques")
         self.function = function
-        self._ndof = int(ndof)
+        self._ndof = whole_number("ndof", ndof, minimum=1)
 
     @property
     def ndof(self) -> int:
@@ -208,7 +213,7 @@ class FunctionDisturbance(Disturbance):
 
     def torque(self, times: npt.ArrayLike) -> NDArray[np.float64]:
         """The function at each time, (N, ndof) [N·m]."""
-        t = np.asarray(times, dtype=float)
+        t = as_times("times", times)
         out = np.array([np.asarray(self.function(float(x)), dtype=float) for x in t]).reshape(t.shape[0], -1)
         if out.shape[1] != self._ndof:
             raise DimensionError("disturbance function output", (self._ndof,), (out.shape[1],))

@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
-from ..common.validation import per_joint
+from ..common.validation import as_times, finite_number, per_joint
 from ..errors import DimensionError, NonFiniteError, ParameterError
 
 
@@ -37,7 +37,7 @@ class Reference(ABC):
 
     def __call__(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Desired position, velocity and acceleration at one time t [s], each of shape (ndof,)."""
-        q, dq, ddq = self.evaluate(np.array([float(t)]))
+        q, dq, ddq = self.evaluate(np.array([finite_number("t", t)]))
         return q[0], dq[0], ddq[0]
 
 
@@ -91,7 +91,7 @@ class Sinusoid(Reference):
 
     def evaluate(self, times: npt.ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """q_d, dq_d, ddq_d at the given times, each (N, ndof); derivatives in closed form."""
-        t = np.asarray(times, dtype=float)[:, None]
+        t = as_times("times", times)[:, None]
         w, lam = self.angular_frequency, self.decay
         envelope = self.amplitude * np.exp(-lam * t)
         angle = w * t + self.phase
@@ -141,7 +141,7 @@ class QuinticPath(Reference):
 
     def evaluate(self, times: npt.ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """q_d, dq_d, ddq_d at the given times, each (N, ndof)."""
-        t = np.clip(np.asarray(times, dtype=float), self.times[0], self.times[-1])
+        t = np.clip(as_times("times", times), self.times[0], self.times[-1])
         segment = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
         t0, t1 = self.times[segment], self.times[segment + 1]
         duration = (t1 - t0)[:, None]
@@ -187,7 +187,7 @@ class ConstantReference(Reference):
 
     def evaluate(self, times: npt.ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """The constant position and zero derivatives, each (N, ndof)."""
-        n = np.asarray(times).shape[0]
+        n = as_times("times", times).shape[0]
         q = np.tile(self.position, (n, 1))
         return q, np.zeros_like(q), np.zeros_like(q)
 

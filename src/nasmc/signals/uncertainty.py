@@ -126,6 +126,8 @@ def with_payload(
 
 
 def _mass(value: object) -> float:
+    if isinstance(value, str | bytes | bool):
+        raise ParameterError("mass", value, "expected a number [kg]")
     try:
         mass = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):

@@ -11,12 +11,13 @@ otherwise surface as a "diverged" state, is named as the controller's fault.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..common.validation import finite_number
 from ..control.base import Controller
 from ..errors import CallbackError, ParameterError
 from ..signals.sensing import Sensor
@@ -123,3 +124,26 @@ def non_finite_torque(controller: Controller, tau: NDArray[np.float64], time: fl
     if np.all(np.isfinite(tau)):
         return None
     return CallbackError(f"controller {controller.name}", "a non-finite torque (its gains or θ̂ overflow)", time=time)
+
+
+def check_options(plant_changes: object, progress: object, meta: object, strict: object) -> None:
+    """Refuse options of :func:`nasmc.simulate` of the wrong type, naming them.
+
+    Raises:
+        ParameterError: ``plant_changes`` not a list of (time [s], Robot) pairs with finite times,
+            ``progress`` not callable, ``meta`` not a mapping, ``strict`` not a boolean.
+    """
+    from ..model.robot import Robot
+
+    if not isinstance(plant_changes, list | tuple):
+        raise ParameterError("plant_changes", type(plant_changes).__name__, "give a list of (time [s], Robot) pairs")
+    for change in plant_changes:
+        if not (isinstance(change, list | tuple) and len(change) == 2 and isinstance(change[1], Robot)):
+            raise ParameterError("plant_changes", change, "each change is a (time [s], Robot) pair")
+        finite_number("plant_changes time", change[0])
+    if progress is not None and not callable(progress):
+        raise ParameterError("progress", type(progress).__name__, "pass a function of the completed fraction, or None")
+    if meta is not None and not isinstance(meta, Mapping):
+        raise ParameterError("meta", type(meta).__name__, "pass a dict of JSON-ready values, or None")
+    if not isinstance(strict, bool | np.bool_):
+        raise ParameterError("strict", strict, "pass True or False")

@@ -24,7 +24,14 @@ from ..results.result import Result
 from ..signals.disturbances import Disturbance
 from ..signals.references import Reference
 from ..signals.sensing import Sensor
-from .checks import checked_noise, controller_step, evaluated_disturbance, evaluated_reference, non_finite_torque
+from .checks import (
+    check_options,
+    checked_noise,
+    controller_step,
+    evaluated_disturbance,
+    evaluated_reference,
+    non_finite_torque,
+)
 from .compiled_loop import run_compiled
 from .diagnosis import run_seen
 from .divergence import divergence_error
@@ -149,6 +156,7 @@ def simulate(
         DimensionError, ParameterError: Inconsistent or invalid arguments.
     """
     check_inputs(robot, controller, reference, disturbance)
+    check_options(plant_changes, progress, meta, strict)
     plan = plan_run(
         robot,
         controller,

@@ -54,6 +54,8 @@ def scenario(
     Raises:
         ParameterError: An unknown kind, or a non-positive duration or rate.
     """
+    if not isinstance(robot, Robot):
+        raise ParameterError("robot", type(robot).__name__, "pass a nasmc.Robot (e.g. Robot.example('two_link'))")
     if kind not in KINDS:
         raise ParameterError("kind", kind, f"use one of {', '.join(KINDS)}")
     name = preset_name(robot) if not derived else None
