@@ -68,7 +68,7 @@ def step_error(controller: object, arguments: tuple[object, ...], period: object
         checked_period(period)
     except NasmcError as error:
         return error
-    return NonFiniteError(f"the torque (or the estimate θ̂) of {name}: its gains or θ̂ overflow for this state")
+    return NonFiniteError(f"the torque or the estimate θ̂ of {name} (its gains or θ̂ overflow at this state)")
 
 
 def guarded_step(
