@@ -166,6 +166,9 @@ def run_benchmarks(
     report["duration_s"] = duration
     report["repeat"] = repeat
     report["machine"] = describe_machine()
+    with progress.phase("study throughput on 1 and 2 Dask workers", total=1, unit="measurement") as phase:
+        report["study"] = study_bench.study_throughput(duration=min(duration, 2.0))
+        phase.advance()
     return report
 
 
