@@ -7,7 +7,8 @@ first cause that fits, in this order:
 - ``"singular_plant"``: the plant's mass matrix at the last finite state is singular or
   massless in some joints (give them mass, or lock them: remedy ``{"lock_joints": [...]}``);
 - ``"rate_too_low"``: the controller's sampled loop, linearised at the start and at the last
-  finite state with θ̂ frozen (:mod:`nasmc.control.sampled`, with the plant's inertia), is
+  finite state and at states between with θ̂ frozen (:mod:`nasmc.control.sampled`, with the
+  plant's inertia), is
   unstable at the run's rate; the remedy is the lowest rate at which it is stable with a gain
   margin of 2 (``{"control_rate": R}``: rerun the same gains at R, e.g.
   ``scenario.with_options(control_rate=R)``, or ``--rate R`` for derived gains, which do not
@@ -17,7 +18,7 @@ first cause that fits, in this order:
   fastest mode (``{"gain": "sigma", "scale": f}``) so the loop holds at the run's rate;
 - ``"disturbance_beyond_bound"``: the external torque exceeded the torque limit, or what the
   linear feedback holds within 1 rad (``{"disturbance_scale": f}``);
-- ``"adaptation_too_fast"``: θ̂ moved by more than its own size (``{"Lambda_scale": f}``, the
+- ``"adaptation_too_fast"``: θ̂ moved by more than the size of the model's parameters (``{"Lambda_scale": f}``, the
   scale that brings the most excited parameter's rate to a hundredth of the loop's);
 - ``"unknown"`` otherwise.
 """
@@ -49,6 +50,8 @@ ADVICE_MARGIN = 2.0
 #: A needed rate above this [Hz], or this many times the run's, means the gains are the problem.
 MAX_SENSIBLE_RATE = 1e6
 RATE_FACTOR_FOR_GAINS = 100.0
+#: States of the run (evenly spaced, the start and the last finite one included) the loop is linearised at.
+SAMPLED_STATES = 20
 #: A mass matrix whose smallest eigenvalue is below this fraction of its largest is singular.
 SINGULAR_RATIO = 1e-12
 
@@ -133,7 +136,8 @@ def _singular(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:
 def _sampling(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:
     controller = seen.controller
     radius, needed, point = 0.0, 0.0, seen.q[0]
-    for q in (seen.q[0], seen.q[-1]):
+    samples = np.unique(np.linspace(0, seen.q.shape[0] - 1, SAMPLED_STATES).astype(int))
+    for q in seen.q[samples]:
         if not np.all(np.isfinite(q)):
             continue
         model_mass = controller.robot.mass_matrix(q)
@@ -155,7 +159,7 @@ def _sampling(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:
     return (
         "rate_too_low",
         f"the control rate {rate:g} Hz is too low for these gains: the sampled loop linearised at the "
-        f"{'start' if point is seen.q[0] else 'last finite state'} has spectral radius {radius:.3g} (stable below 1); "
+        f"state q = {np.array2string(point, precision=3)} has spectral radius {radius:.3g} (stable below 1); "
         f"these gains hold from {advised:g} Hz with a gain margin of {ADVICE_MARGIN:g}: rerun them at "
         f"control_rate={advised:g} (scenario.with_options(control_rate={advised:g}); --rate {advised:g} for derived "
         "gains, which do not depend on the rate)",
@@ -234,12 +238,15 @@ def _adaptation(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:
         return None
     first, last = seen.theta_hat[0], seen.theta_hat[-1]
     change = float(np.linalg.norm(last - first)) if np.all(np.isfinite(last)) else np.inf
-    if change <= np.linalg.norm(first) + 1e-9:
+    model = seen.controller.robot.parameters
+    base = getattr(seen.controller, "base", None)
+    size = max(float(np.linalg.norm(first)), float(np.linalg.norm(base.from_standard(model) if base else model)))
+    if change <= size:
         return None
     scale = _adaptation_scale(seen)
     return (
         "adaptation_too_fast",
-        f"the estimate θ̂ moved by {change:.3g} (its initial size {np.linalg.norm(first):.3g}) before the run diverged: "
+        f"the estimate θ̂ moved by {change:.3g} (the model's parameters: {size:.3g}) before the run diverged: "
         f"the adaptation gain Λ is too high for the loop; multiply Lambda by {scale:.3g}",
         {"Lambda_scale": scale},
     )
