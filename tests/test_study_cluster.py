@@ -138,3 +138,21 @@ def test_a_worker_without_nasmc_is_a_clear_error(tmp_path: Path) -> None:
         assert f"127.0.0.1:{port}" in str(caught.value) and "nothing ran" in str(caught.value)
     finally:
         stop(worker, scheduler)
+
+
+def test_bench_reports_study_throughput() -> None:
+    """nasmc bench calls study_throughput and prints its three lines (timings belong in benchmarks, not tests)."""
+    from nasmc.studies import bench, study_bench
+
+    assert "study_bench.study_throughput(" in Path(bench.__file__).read_text()
+    report = {
+        "runs": 16,
+        "duration_s": 2.0,
+        "runs_per_second": {"1": 10.0, "2": 19.0},
+        "scaling_2_over_1": 1.9,
+        "run_in_study_s": 0.1,
+        "bare_run_s": 0.095,
+    }
+    report["study_overhead"] = report["run_in_study_s"] / report["bare_run_s"] - 1
+    lines = study_bench.format_throughput(report)
+    assert "10.00" in lines[0] and "1.90×" in lines[1] and "1.053" in lines[2]
