@@ -334,13 +334,15 @@ def _add_tune(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--span", type=float, default=10.0, help="each gain factor in [1/span, span] (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the sampler and the plants (default 0)")
     parser.add_argument("--out", default="gains.json", help="the gains file to write (default gains.json)")
-    parser.add_argument("--force", action="store_true", help="overwrite the gains file")
+    parser.add_argument("--figure", default=None, help="PNG of the trials and the held-out plants (default: none)")
+    parser.add_argument("--force", action="store_true", help="overwrite the gains file and the figure")
     add_cluster_arguments(parser)
 
 
 def _run_tune(args: argparse.Namespace) -> int:
-    from ..studies.tuning import tune
+    from ..studies.tuning import plot_tuning, tune
 
+    target = _figure_target(args, args.figure) if args.figure else None
     report = tune(
         args.robot,
         args.controller,
@@ -378,6 +380,9 @@ def _run_tune(args: argparse.Namespace) -> int:
             f"{measured['diverged']:4d}"
         )
     lines.append(f"gains file: {report['file']}" if report["file"] else "no gains file written (nothing feasible)")
+    if target is not None:
+        report["figure"] = _save(plot_tuning(report), target)
+        lines.append(f"figure: {report['figure']}")
     return _finish(report, args, lines)
 
 

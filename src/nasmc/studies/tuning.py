@@ -117,6 +117,8 @@ def _evaluate(definition: dict[str, Any], gains: Mapping[str, Any], runner: Runn
         "max_saturation": saturation if math.isfinite(saturation) else None,
         "diverged": diverged,
         "plants": len(table),
+        "err_max_deg": [None if not math.isfinite(v) else float(v) for v in table["err_max_deg"]],
+        "tv_nm_per_s": [None if not math.isfinite(v) else float(v) for v in table["tau_variation_nm_per_s"]],
     }
 
 
@@ -263,6 +265,7 @@ def _tune_report(values: dict[str, Any], search: Any, feasible: list[Any], out: 
         "gains": _shown(values["tuned"]),
         "derived_gains": _shown(values["derived"]),
         "history": [t.value for t in search.trials],
+        "history_feasible": [bool(t.user_attrs.get("feasible")) for t in search.trials],
         "file": None,
     }
     if best is not None and out is not None:
@@ -314,3 +317,42 @@ def _open(runner: Runner | None, workers: int | None, scheduler: str | None) -> 
     import contextlib
 
     return contextlib.nullcontext(runner) if runner is not None else connect(workers, scheduler)
+
+
+def plot_tuning(report: dict[str, Any]) -> Any:
+    """The trials' costs (best so far as a line) and the held-out plants' errors and TV(τ), derived vs tuned."""
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(11.0, 3.8), layout="constrained")
+    trials, errors, variation = figure.subplots(1, 3)
+    costs = np.array([np.nan if v is None or v >= 1e9 else v for v in report["history"]], dtype=float)
+    feasible = np.array(report["history_feasible"], dtype=bool)
+    numbers = np.arange(1, costs.size + 1)
+    trials.plot(numbers[feasible], costs[feasible], "o", color="tab:blue", ms=4, label="feasible trial")
+    trials.plot(
+        numbers[~feasible],
+        np.where(np.isfinite(costs[~feasible]), costs[~feasible], np.nanmax(costs)),
+        "x",
+        color="tab:red",
+        label="infeasible (diverged or saturated)",
+    )
+    best = np.fmin.accumulate(np.where(feasible, costs, np.nan))
+    trials.plot(numbers, best, "-", color="k", lw=1, label="best so far")
+    trials.plot([1], [costs[0]], "s", mfc="none", color="tab:green", ms=9, label="trial 1: derived gains")
+    trials.set_yscale("log")
+    trials.set_xlabel("trial")
+    trials.set_ylabel("cost J on the tuning plants")
+    trials.legend(fontsize="x-small")
+    held = report["held_out"]
+    names = [name for name in ("derived", "tuned") if name in held]
+    for axis, key, label in (
+        (errors, "err_max_deg", "max |Δq| [deg]"),
+        (variation, "tv_nm_per_s", "max_j TV(τ_j) [N·m/s]"),
+    ):
+        data = [np.array([v for v in held[name][key] if v is not None], dtype=float) for name in names]
+        axis.boxplot(data, tick_labels=[f"{name} gains" for name in names], widths=0.5)
+        axis.set_ylabel(label)
+        axis.set_title(f"{report['held_out_plants']} held-out plants", fontsize="medium")
+        axis.grid(alpha=0.3)
+    figure.suptitle(f"Robust tuning of {report['controller']} on {report['robot']}")
+    return figure
