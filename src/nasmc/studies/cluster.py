@@ -180,6 +180,7 @@ class Progress:
         done: Runs already finished (a resumed study).
         label: What is running (e.g. ``"nasmc sweep"``).
         unit: What is counted (``"runs"``, ``"trials"``).
+        failures: What the failures are called (``"failed"``, ``"infeasible"``).
         mode: ``"bar"`` (tqdm), ``"lines"`` (a line every few seconds), ``"auto"`` (bar on a
             terminal, lines otherwise) or None (quiet).
         stream: Where to write; default stderr.
@@ -193,12 +194,14 @@ class Progress:
         mode: str | None = "auto",
         stream: TextIO | None = None,
         unit: str = "runs",
+        failures: str = "failed",
     ) -> None:
         self.stream = stream or sys.stderr
         if mode == "auto":
             mode = "bar" if self.stream.isatty() else "lines"
         self.mode = mode
         self.total, self.done, self.failed, self.label, self.unit = total, done, 0, label, unit
+        self.failures = failures
         self._start, self._start_done = time.monotonic(), done
         self._last_line = 0.0
         self._bar = None
@@ -208,7 +211,7 @@ class Progress:
             self._bar = tqdm(
                 total=total, initial=done, desc=label, unit=unit.rstrip("s"), file=self.stream, dynamic_ncols=True
             )
-            self._bar.set_postfix(failed=0)
+            self._bar.set_postfix({failures: 0})
 
     def update(self, runs: int, failed: int) -> None:
         """Count ``runs`` more finished runs, ``failed`` of which diverged or failed."""
@@ -216,7 +219,7 @@ class Progress:
         self.failed += failed
         if self._bar is not None:
             self._bar.update(runs)
-            self._bar.set_postfix(failed=self.failed)
+            self._bar.set_postfix({self.failures: self.failed})
         elif self.mode == "lines":
             now = time.monotonic()
             if now - self._last_line >= LINE_INTERVAL or self.done >= self.total:
@@ -229,7 +232,7 @@ class Progress:
         fresh = self.done - self._start_done
         left = (self.total - self.done) * elapsed / fresh if fresh else float("nan")
         remaining = f"~{left:.0f} s left" if left == left else "time left unknown"
-        return f"{self.label}: {self.done}/{self.total} {self.unit}, {self.failed} failed, {remaining}"
+        return f"{self.label}: {self.done}/{self.total} {self.unit}, {self.failed} {self.failures}, {remaining}"
 
     def close(self) -> None:
         """Finish the bar."""

@@ -183,7 +183,8 @@ def tune(
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     search = _search(seed)
     search.enqueue_trial({f"scale_{key}": 1.0 for key in keys})
-    bar = Progress(trials, 0, f"tune {controller} on {robot}", progress, unit="trials") if progress else None
+    label = f"tune {controller} on {robot}"
+    bar = Progress(trials, 0, label, progress, unit="trials", failures="infeasible") if progress else None
     with _open(runner, workers, scheduler) as opened:
 
         def objective(trial: optuna.Trial) -> float:
@@ -191,7 +192,7 @@ def tune(
             measured = _evaluate(tuning_plants, scaled(scales), opened, tv_weight)
             _constrain(trial, measured)
             if bar is not None:
-                bar.update(1, int(measured["diverged"] > 0))
+                bar.update(1, int(not trial.user_attrs["feasible"]))
             return measured["cost"] if math.isfinite(measured["cost"]) else 1e9
 
         try:
