@@ -106,3 +106,20 @@ def test_compare_rows_carry_the_cause(slow_panda):
     comparison = compare(slow_panda, ["adaptive_sliding_mode"])
     row = comparison.to_list()[0]
     assert row["diverged"] is True and row["cause"] == "rate_too_low" and row["status"] == "diverged"
+
+
+def test_a_non_finite_reference_is_a_typed_error_and_a_row_with_its_cause():
+    chosen = scenario(load("two_link"), derived=True, duration=0.2)
+
+    class Broken(nasmc.Sinusoid):
+        def evaluate(self, t):
+            q, dq, ddq = super().evaluate(t)
+            q[len(q) // 2 :] = np.nan
+            return q, dq, ddq
+
+    reference = chosen.reference
+    broken = Broken(reference.amplitude, reference.angular_frequency, reference.phase, reference.offset)
+    with pytest.raises(nasmc.errors.CallbackError, match="reference"):
+        run_controller(dataclasses.replace(chosen, reference=broken), "pd_gravity")
+    row = compare(dataclasses.replace(chosen, reference=broken), ["pd_gravity"]).rows[0]
+    assert row.diverged and row.cause == "non_finite_reference"

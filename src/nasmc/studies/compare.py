@@ -284,7 +284,7 @@ def compare(
                     error_units=_units(scenario.model.joint_kinds),
                     diverged_at_s=float(error.time if error.time is not None else 0.0),
                     message=str(error),
-                    cause=getattr(error, "cause", "") or "non_finite_controller_output",
+                    cause=_cause(error),
                 )
             )
             continue
@@ -473,3 +473,10 @@ def _json_number(value: float | None) -> float | None:
         return None
     number = float(value)
     return number if np.isfinite(number) else None
+
+
+def _cause(error: SimulationError | CallbackError) -> str:
+    """The diagnosed cause of a diverged row (``nasmc.simulation.diagnosis.CAUSES``)."""
+    if isinstance(error, SimulationError):
+        return error.cause or "unknown"
+    return "non_finite_reference" if error.source.startswith("reference") else "non_finite_controller_output"
