@@ -37,12 +37,14 @@ def checked_period(period: object) -> float:
     return value
 
 
-def all_finite(*vectors: NDArray[np.float64]) -> bool:
+def all_finite(first: NDArray[np.float64], *others: NDArray[np.float64]) -> bool:
     """Whether every entry of the vectors is finite (a sum of Python floats: NaN and ±inf propagate)."""
-    total = 0.0
-    for vector in vectors:
-        total += sum(vector.tolist())
-    return math.isfinite(total) or all(bool(np.all(np.isfinite(vector))) for vector in vectors)
+    total = sum(first.tolist())
+    for other in others:
+        total += sum(other.tolist())
+    if math.isfinite(total):
+        return True
+    return all(bool(np.all(np.isfinite(vector))) for vector in (first, *others))  # or a finite sum overflowed
 
 
 def step_error(controller: object, arguments: tuple[object, ...], period: object = 1.0) -> NasmcError:
