@@ -368,3 +368,23 @@ def test_the_estimate_grows_faster_than_the_square() -> None:
 
 def test_a_small_chain_still_loads(tmp_path: Path) -> None:
     assert nasmc.Robot.from_urdf(_chain(12, tmp_path / "chain.urdf")).ndof == 12
+
+
+def test_the_command_line_says_the_size_in_one_line(tmp_path: Path, capsys) -> None:
+    from adversarial import assert_refused, in_process
+
+    status, _, stderr = in_process(capsys, "check-skew", str(_chain(2000, tmp_path / "chain.urdf")))
+    assert_refused(status, stderr, "2000 joints", "GB", "memory available")
+
+
+def test_a_model_built_in_python_is_sized_too(monkeypatch) -> None:
+    import pinocchio as pin
+
+    model = pin.Model()
+    parent = 0
+    for i in range(40):
+        parent = model.addJoint(parent, pin.JointModelRZ(), pin.SE3.Identity(), f"j{i}")
+        model.appendBodyToJoint(parent, pin.Inertia.Random(), pin.SE3.Identity())
+    monkeypatch.setattr(size, "available_bytes", lambda: 1e6)
+    with pytest.raises(nasmc.ModelError, match="an arm of 40 joints"):
+        nasmc.Robot(model, name="built")
