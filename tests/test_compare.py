@@ -163,10 +163,10 @@ def test_run_of_a_controller_without_estimate_writes_no_estimate_figure(tmp_path
     ("argv", "message"),
     [
         (["run", "--robot", "two_link", "--controller", "pid"], "unknown controller 'pid'"),
-        (["compare", "--robot", "two_link", "--scenario", "windy"], "kind='windy'"),
+        (["compare", "--robot", "two_link", "--scenario", "windy"], "--scenario='windy'"),
         (["compare", "--robot", "ur6"], "unknown robot"),
-        (["compare", "--robot", "two_link", "--duration", "-1"], "duration=-1"),
-        (["compare", "--robot", "two_link", "--rate", "0"], "control_rate=0"),
+        (["compare", "--robot", "two_link", "--duration", "-1"], "--duration=-1"),
+        (["compare", "--robot", "two_link", "--rate", "0"], "--rate=0"),
     ],
 )
 def test_bad_input_is_one_line_and_status_2(argv, message, capsys, tmp_path, monkeypatch):
