@@ -112,7 +112,7 @@ def derive_scenario(
         f"reference from {design.lowest_rate:.4g} Hz on",
         f"vibration: standard deviation {100 * loads.VIBRATION_TORQUE_FRACTION:g} % of each joint's peak ideal torque; "
         "K2 = 3σ, at most the relay that changes a joint's speed by 2 mrad/s per period",
-        f"adaptation on the base parameters from the nominal model, Λ_j = γ / max_j s_j, γ = ω_min/100 = "
+        f"adaptation on the base parameters from the nominal model, Λ_j = γ / max_j s_j, γ = ω_min/300 = "
         f"{ADAPTATION_FRACTION * design.omega.min():.3g} 1/s",
         f"plant: every body × {mass_factor:g}; payload from 30 % to 70 % of the run",
     )

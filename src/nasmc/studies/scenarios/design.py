@@ -37,10 +37,11 @@ The rule (``docs/arms.md`` explains it with the numbers of every arm):
    deviation (Eq. 19), at most d · :data:`RELAY_VELOCITY_STEP` / T (a relay that changes a
    joint's speed by at most 2 mrad/s per period: a stronger one makes η chatter, and the
    adaptation integrates the chatter into drift). Λ_j = γ / max_j s_j on the base parameters
-   the reference excites, with γ = ω_min / 100 (:func:`adaptation_gains`): σ Δq̇ in q̈_r
+   the reference excites, with γ = ω_min / 300 (:func:`adaptation_gains`): σ Δq̇ in q̈_r
    correlates with η whenever the vibration makes the velocity jitter, so every inertia
    estimate drifts upwards at a rate of order γ; a slow γ keeps the drift within the gain margin
-   over a run (faster adaptation diverged on the UR arms' wrists within 5 s).
+   over a run (γ = ω_min / 10 diverged on the UR arms' wrists within 5 s; γ = ω_min / 100 let
+   the UR5 preset's wrist drift to 0.55° over 10 s, ω_min / 300 to 0.29°).
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ QUASI_STATIC_FACTOR = 10.0
 #: Points along the reference where the design is evaluated.
 DESIGN_SAMPLES = 40
 #: Adaptation rate γ as a fraction of the slowest designed ω.
-ADAPTATION_FRACTION = 0.01
+ADAPTATION_FRACTION = 0.003
 #: Parameters whose excitation s_j is below this fraction of the largest are not adapted (Λ_j = 0).
 EXCITATION_THRESHOLD = 0.01
 #: s_j is floored at this fraction of the largest: no parameter adapts faster than the most excited one.
