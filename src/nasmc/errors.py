@@ -179,13 +179,11 @@ class OutputExistsError(NasmcError):
         paths: The files that exist.
     """
 
-    def __init__(self, paths: list[str]) -> None:
+    def __init__(self, paths: list[str], fix: str = "") -> None:
         self.paths = list(paths)
         shown = ", ".join(self.paths[:3]) + (" ..." if len(self.paths) > 3 else "")
-        super().__init__(
-            f"{shown} already exist(s) and would be overwritten; choose another output path "
-            "(the command's --out), or pass --force (force=True in Python) to overwrite"
-        )
+        fix = fix or "choose another output path (the command's --out), or pass --force (force=True in Python)"
+        super().__init__(f"{shown} already exist(s) and would be overwritten; {fix}")
 
 
 class OutputError(NasmcError):

@@ -137,7 +137,7 @@ def _first_non_folder(path: Path) -> Path:
     return path
 
 
-def check_file_target(path: object, force: bool, argument: str = "path") -> Path:
+def check_file_target(path: object, force: bool, argument: str = "path", fix: str = "") -> Path:
     """Refuse an output file that cannot be written or would overwrite one without ``force``.
 
     Raises:
@@ -155,7 +155,7 @@ def check_file_target(path: object, force: bool, argument: str = "path") -> Path
     if mode is not None and not stat.S_ISREG(mode):
         raise OutputError(target, f"it is {_kind(mode)}, not a file", fix="give the path of a file to write")
     if mode is not None and not force:
-        raise OutputExistsError([str(target)])
+        raise OutputExistsError([str(target)], fix)
     _check_parent(target)
     return target
 

@@ -193,6 +193,6 @@ class Result:
 
 def _write(path: Path, overwrite: bool, write: Callable[[IO[bytes]], Any]) -> None:
     """One output file, checked, claimed and written atomically (never over a file unless ``overwrite``)."""
-    check_file_target(path, overwrite)
+    check_file_target(path, overwrite, fix="choose another path, or pass overwrite=True to replace it")
     with claim(path):
         atomic_write(path, write, exclusive=not overwrite)
