@@ -208,14 +208,15 @@ def test_step_refuses_poison_naming_the_argument(law: str, argument: str, poison
 
 
 @pytest.mark.parametrize("period", [np.nan, -1.0, 0.0, np.inf, "1e-3", None], ids=str)
-@pytest.mark.parametrize("law", ["adaptive_sliding_mode", "slotine_li"])
+@pytest.mark.parametrize("law", sorted(LAWS))
 def test_step_refuses_a_bad_period_and_keeps_theta(law: str, period: object) -> None:
     controller = LAWS[law]
     controller.reset()
-    before = controller.estimate.copy()
+    before = None if controller.estimate is None else controller.estimate.copy()
     with pytest.raises(nasmc.ParameterError, match="period"):
         controller.step(Z, Z, Z + 0.1, Z, Z, period)
-    np.testing.assert_array_equal(controller.estimate, before)
+    if before is not None:
+        np.testing.assert_array_equal(controller.estimate, before)
 
 
 @pytest.mark.parametrize(

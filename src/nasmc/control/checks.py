@@ -87,6 +87,8 @@ def guarded_step(
     Raises:
         DimensionError, NonFiniteError, ParameterError: From :func:`step_error`.
     """
+    if period != getattr(controller, "_period_checked", None):  # NaN never equals it: refused
+        controller._period_checked = checked_period(period)  # type: ignore[attr-defined]
     try:
         tau = torque(*arguments, period)
     except (TypeError, ValueError, IndexError, NasmcError):
