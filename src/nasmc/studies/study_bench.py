@@ -72,26 +72,30 @@ def study_throughput(
 
     Returns:
         ``{"runs", "duration_s", "bare_run_s", "runs_per_second": {"1": ..., "2": ...},
-        "scaling_2_over_1", "run_in_study_s", "study_overhead"}`` (overhead: the 1-worker
-        study's seconds per run over the bare simulate's, minus 1).
+        "scaling_2_over_1", "run_in_study_s", "study_overhead", "row_s", "row_overhead"}``
+        (overhead: the 1-worker study's seconds per run over the bare simulate's, minus 1; row: the
+        median ``wall_s`` of a row, the run with its plant, simulate and measures in the worker).
     """
     say = progress or (lambda _: None)
     definition = {**BENCH_STUDY, "duration": duration, "samples": runs}
     rates: dict[str, float] = {}
-    bare = float("nan")
+    bare = row = float("nan")
     for workers in (1, 2):
         say(f"study of {runs} runs on {workers} worker(s), best of {repeat}")
         with connect(workers=workers) as runner:
             warm = {**definition, "samples": 2 * workers, "seed": 1, "batch_size": 1}
             study(warm, runner=runner, progress=None)  # workers import nasmc and build the robot
             timed = {**definition, "batch_size": max(1, runs // (4 * workers))}
-            seconds, bares = [], []
+            seconds, bares, rows = [], [], []
             for _ in range(repeat):
                 if workers == 1:  # a bare simulate in the same worker process, just before: same conditions
                     bares.append(runner.client.submit(_bare_seconds, definition, 2, pure=False).result())
                 start = time.perf_counter()
-                study(timed, runner=runner, progress=None)
+                table = study(timed, runner=runner, progress=None).table
                 seconds.append(time.perf_counter() - start)
+                rows.append(float(table["wall_s"].median()))
+            if workers == 1:
+                row = min(rows)
             rates[str(workers)] = runs / min(seconds)
             bare = min(bares) if bares else bare
     per_run = 1.0 / rates["1"]
@@ -104,6 +108,8 @@ def study_throughput(
         "scaling_2_over_1": rates["2"] / rates["1"],
         "run_in_study_s": per_run,
         "study_overhead": per_run / bare - 1.0,
+        "row_s": row,
+        "row_overhead": row / bare - 1.0,
     }
 
 
@@ -114,5 +120,6 @@ def format_throughput(report: dict[str, Any]) -> list[str]:
         f"{'study, 1 worker [runs/s]':38s}{rates['1']:10.2f}   ({report['runs']} runs of {report['duration_s']:g} s)",
         f"{'study, 2 workers [runs/s]':38s}{rates['2']:10.2f}   (scaling {report['scaling_2_over_1']:.2f}×)",
         f"{'run in a study / bare simulate':38s}{1 + report['study_overhead']:10.3f}   "
-        f"({report['run_in_study_s'] * 1e3:.1f} ms vs {report['bare_run_s'] * 1e3:.1f} ms)",
+        f"({report['run_in_study_s'] * 1e3:.1f} ms vs {report['bare_run_s'] * 1e3:.1f} ms; "
+        f"in the worker {report.get('row_s', float('nan')) * 1e3:.1f} ms)",
     ]
