@@ -44,7 +44,7 @@ find_package(nanobind CONFIG REQUIRED)
 add_subdirectory(cpp)
 
 nanobind_add_module(_core NB_STATIC cpp/src/bindings.cpp)
-target_link_libraries(_core PRIVATE nasmc_core)
+target_link_libraries(_core PRIVATE nasmc_serialization nasmc_core)
 # At run time libpinocchio_default.so is found in the `pin` wheel's prefix beside nasmc in
 # site-packages ($ORIGIN is site-packages/nasmc/compiled); nasmc also imports pinocchio first.
 set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../../cmeel.prefix/lib")

@@ -9,7 +9,6 @@ endif()
 
 add_library(nasmc_core STATIC
   src/arm.cpp
-  src/serialization.cpp
   src/control.cpp
   src/simulation.cpp
 )
@@ -20,3 +19,9 @@ set_target_properties(nasmc_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # and include directories come with the target; no -march=native, so Eigen's alignment matches
 # the shipped library.
 target_link_libraries(nasmc_core PUBLIC pinocchio::pinocchio_default)
+
+# Arm::from_string (Pinocchio's boost serialisation, ~20 s to compile): only for the Python
+# extension, which receives models serialised; C++ programs build their models themselves.
+add_library(nasmc_serialization STATIC src/serialization.cpp)
+set_target_properties(nasmc_serialization PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(nasmc_serialization PUBLIC nasmc_core)

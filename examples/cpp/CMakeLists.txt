@@ -14,7 +14,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 find_package(pinocchio REQUIRED CONFIG)
-add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../../cpp nasmc_core)
+add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../../cpp nasmc_core EXCLUDE_FROM_ALL)
 
 add_executable(paper_run paper_run.cpp)
 # The core and Pinocchio only; pinocchio_parsers brings the URDF parser (urdfdom).

@@ -32,7 +32,8 @@ class Arm {
  public:
   /// An arm from a Pinocchio model (copied).
   explicit Arm(const PinocchioModel& model);
-  /// An arm from Pinocchio's text serialisation of a Model (Python: ``model.saveToString()``).
+  /// An arm from Pinocchio's text serialisation of a Model (Python: ``model.saveToString()``);
+  /// defined in the library nasmc_serialization.
   static Arm from_string(const std::string& serialized);
   Arm(const Arm& other);
   Arm& operator=(const Arm& other);
