@@ -3,9 +3,10 @@
 All numbers come from the same call on the same machine, each the best of ``repeat`` (the machine
 may be shared): the same study on a LocalCluster of 1 and of 2 worker processes (each warmed up
 first, so that starting the workers, importing nasmc and building the robot are not counted), and a
-bare :func:`nasmc.simulate` of the study's first run in the 1-worker cluster's worker process. The
-overhead of a run inside a study is its share of the 1-worker study's wall time over that bare
-simulate: scheduling, building the run's plant, measuring the row and sending it back.
+bare :func:`nasmc.simulate` of each of the study's runs, one after the other, in the 1-worker
+cluster's worker process just before each timed study. The overhead of a run inside a study is its
+share of the 1-worker study's wall time over the mean bare simulate: scheduling, building the run's
+plant, measuring the row and sending it back.
 """
 
 from __future__ import annotations
@@ -31,16 +32,22 @@ BENCH_STUDY: dict[str, Any] = {
 }
 
 
-def _bare_seconds(definition: dict[str, Any], repeat: int) -> float:
-    """Shortest wall time of a bare simulate of the study's first run over repeats [s] (no row, no Dask)."""
+def _bare_seconds(definition: dict[str, Any]) -> float:
+    """Mean wall time of a bare simulate over every run of the study, one after the other [s].
+
+    Each run's plant, controller and disturbance are built before its clock starts; no row is
+    measured and Dask is not involved: what a user's own loop of ``simulate`` calls would cost.
+    """
     from ..control import CONTROLLERS
     from ..simulation.simulator import simulate
 
     chosen = parse_study(definition)
-    run = chosen.runs()[0]
-    scenario, gains, sensor = run_scenario(base_scenario(chosen), chosen, run)
-    seconds = []
-    for _ in range(repeat + 1):  # the first one warms up
+    base = base_scenario(chosen)
+    runs = chosen.runs()
+    run_one(chosen, runs[0])  # warm-up
+    total = 0.0
+    for run in runs:
+        scenario, gains, sensor = run_scenario(base, chosen, run)
         controller = CONTROLLERS[run.controller](scenario.model, **gains)
         start = time.perf_counter()
         simulate(
@@ -54,9 +61,8 @@ def _bare_seconds(definition: dict[str, Any], repeat: int) -> float:
             plant_changes=scenario.plant_changes,
             sensor=sensor,
         )
-        seconds.append(time.perf_counter() - start)
-    run_one(chosen, run)  # warm the row's code path too
-    return min(seconds[1:])
+        total += time.perf_counter() - start
+    return total / len(runs)
 
 
 def study_throughput(
@@ -74,7 +80,7 @@ def study_throughput(
         ``{"runs", "duration_s", "bare_run_s", "runs_per_second": {"1": ..., "2": ...},
         "scaling_2_over_1", "run_in_study_s", "study_overhead", "row_s", "row_overhead"}``
         (overhead: the 1-worker study's seconds per run over the bare simulate's, minus 1; row: the
-        median ``wall_s`` of a row, the run with its plant, simulate and measures in the worker).
+        mean ``wall_s`` of a row, the run with its plant, simulate and measures in the worker).
     """
     say = progress or (lambda _: None)
     definition = {**BENCH_STUDY, "duration": duration, "samples": runs}
@@ -89,11 +95,11 @@ def study_throughput(
             seconds, bares, rows = [], [], []
             for _ in range(repeat):
                 if workers == 1:  # a bare simulate in the same worker process, just before: same conditions
-                    bares.append(runner.client.submit(_bare_seconds, definition, 2, pure=False).result())
+                    bares.append(runner.client.submit(_bare_seconds, definition, pure=False).result())
                 start = time.perf_counter()
                 table = study(timed, runner=runner, progress=None).table
                 seconds.append(time.perf_counter() - start)
-                rows.append(float(table["wall_s"].median()))
+                rows.append(float(table["wall_s"].mean()))
             if workers == 1:
                 row = min(rows)
             rates[str(workers)] = runs / min(seconds)
