@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import socket
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -253,3 +254,36 @@ def test_progress_lines_say_done_total_failures_and_time_left() -> None:
     quiet = io.StringIO()
     Progress(10, mode=None, stream=quiet).update(10, 0)
     assert quiet.getvalue() == ""
+
+
+@pytest.mark.parametrize(
+    ("argv", "robot"),
+    [
+        (["monte-carlo", "--samples", "2", "--duration", "0.05"], "two_link"),
+        (["min-rate", "--robot", "two_link", "--plants", "1", "--duration", "0.2", "--tolerance", "0.5"], "two_link"),
+        (
+            ["robustness-map", "--robot", "two_link", "--mass", "0.9:1.1:2", "--payload", "0:0.2:2", "--seeds", "1"],
+            "two_link",
+        ),
+        (
+            ["tune", "--robot", "two_link", "--trials", "2", "--plants", "1", "--held-out", "1", "--duration", "0.05"],
+            "two_link",
+        ),
+    ],
+    ids=["monte-carlo", "min-rate", "robustness-map", "tune"],
+)
+def test_analysis_commands_json_names_what_produced_it(argv, robot, tmp_path, capsys, monkeypatch) -> None:
+    import nasmc
+
+    monkeypatch.chdir(tmp_path)
+    extra = ["--duration", "0.05"] if argv[0] == "robustness-map" else []
+    assert main([*argv, *extra, "--workers", "0", "--json"]) == 0
+    captured = capsys.readouterr()
+    report = json.loads(captured.out)
+    assert list(report)[:4] == ["command", "nasmc_version", "robot", "scenario"]
+    assert report["command"] == argv[0] and report["robot"] == robot and report["nasmc_version"] == nasmc.__version__
+    assert captured.err == ""
+    if argv[0] != "tune":
+        assert Path(report["figure"]).is_file()
+    else:
+        assert Path(report["file"]).is_file()
