@@ -1,0 +1,160 @@
+"""One controller's run of a scenario, and that run written to a folder with its figures.
+
+:func:`run_controller` simulates one controller on a :class:`~nasmc.scenarios.Scenario`;
+:func:`run_and_save` (``nasmc run``) also writes ``result.npz`` and the figures into a folder that
+is complete or absent (:func:`nasmc.common.output.output_folder`). :mod:`nasmc.studies.compare`
+runs every controller and re-exports these names.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from ..common.output import check_folder_target, output_folder
+from ..common.progress import Progress
+from ..errors import ParameterError
+from ..results.result import Result
+from ..simulation.simulator import simulate
+from .scenarios import Scenario
+
+
+def run_controller(scenario: Scenario, name: str, progress: Callable[[float], None] | None = None) -> Result:
+    """Simulate one controller of a scenario.
+
+    Args:
+        scenario: The scenario.
+        name: The controller's name (see :data:`nasmc.controllers.CONTROLLERS`).
+        progress: Progress callback, as for :func:`nasmc.simulate`.
+
+    Returns:
+        The result; its metadata names the scenario.
+
+    Raises:
+        UnknownNameError: The scenario has no gains for that controller.
+        SimulationError: The run diverged.
+    """
+    controller = scenario.controller(name)
+    return simulate(
+        scenario.plant,
+        controller,
+        scenario.reference,
+        scenario.duration,
+        scenario.control_rate,
+        scenario.disturbance,
+        torque_limit=scenario.torque_limit,
+        plant_changes=scenario.plant_changes,
+        progress=progress,
+        meta={
+            "scenario": scenario.name,
+            "mass_factor": scenario.mass_factor,
+            "payload": None if scenario.payload is None else vars(scenario.payload),
+        },
+    )
+
+
+#: The fewest control steps a saved run may have (its metrics need three samples).
+MIN_STEPS = 3
+
+#: Files :func:`run_and_save` writes, by key.
+RUN_FILES = {
+    "result": "result.npz",
+    "tracking": "tracking.png",
+    "error": "error.png",
+    "torque": "torque.png",
+    "estimate": "estimate.png",
+}
+
+
+def run_files(out: str | Path, estimates: bool) -> dict[str, Path]:
+    """The files :func:`run_and_save` writes into ``out`` (the estimate figure only with an estimate)."""
+    folder = Path(out)
+    return {key: folder / name for key, name in RUN_FILES.items() if key != "estimate" or estimates}
+
+
+def check_run_outputs(scenario: Scenario, name: str, out: str | Path, force: bool = False) -> dict[str, Path]:
+    """The files :func:`run_and_save` would write for this controller, refused if they cannot be.
+
+    Checked before anything runs: the folder's path, its disk (writable, not full), and an
+    earlier run in it (see :func:`nasmc.common.output.check_folder_target`); and that the
+    run has the three control steps the metrics need.
+
+    Raises:
+        UnknownNameError: The scenario has no gains for ``name``.
+        OutputExistsError: ``out`` holds an earlier run and ``force`` is false.
+        OutputError: ``out`` cannot be written.
+        ParameterError: The run is shorter than three control steps.
+    """
+    targets = run_files(out, scenario.controller(name).estimate is not None)
+    check_folder_target(out, force, RUN_FILES.values())
+    check_run_length(scenario.duration, scenario.control_rate)
+    return targets
+
+
+def check_run_length(duration: float, control_rate: float) -> None:
+    """Refuse a run shorter than the three control steps its metrics and figures need.
+
+    Raises:
+        ParameterError: Naming the duration [s] and the shortest one accepted.
+    """
+    if round(duration * control_rate) < MIN_STEPS:
+        raise ParameterError(
+            "duration",
+            duration,
+            f"the run would have {round(duration * control_rate)} control steps at {control_rate:g} Hz, the metrics "
+            f"need at least {MIN_STEPS}; use a duration of at least {MIN_STEPS / control_rate:g} s",
+        )
+
+
+def run_and_save(
+    scenario: Scenario,
+    name: str,
+    out: str | Path | None,
+    force: bool = False,
+    progress: Progress | None = None,
+) -> tuple[Result, list[Path]]:
+    """Run one controller and write its result and figures, never over an earlier run unless ``force``.
+
+    The folder is built beside ``out`` and moved into place when every file is written
+    (:func:`nasmc.common.output.output_folder`): it is complete or absent, also after Ctrl-C,
+    SIGTERM or a full disk, and with ``force`` it holds this run's files only. While it is
+    built, another run on the same ``out`` stops at once with :class:`OutputBusyError`.
+
+    Args:
+        scenario: The scenario.
+        name: The controller's name.
+        out: Folder for ``result.npz`` and the figures, or None to write nothing.
+        force: Replace the folder of an earlier run.
+        progress: Shows the phases (simulate, result file, figures); default silent.
+
+    Returns:
+        The result and the paths written.
+
+    Raises:
+        OutputExistsError: ``out`` holds an earlier run and ``force`` is false (checked before
+            the run).
+        OutputError, OutputBusyError: ``out`` cannot be written, or another run writes it.
+        SimulationError: The run diverged.
+    """
+    progress = progress if progress is not None else Progress.quiet()
+    if out is None:
+        return _simulate_shown(scenario, name, progress), []
+    targets = check_run_outputs(scenario, name, out, force)
+    with output_folder(out, force, RUN_FILES.values()) as folder:
+        result = _simulate_shown(scenario, name, progress)
+        from ..results import plotting
+
+        with progress.phase("result file", total=1, unit="file"):
+            result.save(folder.file(RUN_FILES["result"]))
+        figures = [key for key in targets if key != "result"]
+        with progress.phase("figures", total=len(figures), unit="figures") as phase:
+            for key in figures:
+                plotting.save_figure(plotting.plot(result, key), folder.file(RUN_FILES[key]))
+                phase.advance()
+    return result, list(targets.values())
+
+
+def _simulate_shown(scenario: Scenario, name: str, progress: Progress) -> Result:
+    """:func:`run_controller` as the ``simulate`` phase of ``progress``."""
+    with progress.phase("simulate", total=scenario.duration, unit="s simulated") as phase:
+        return run_controller(scenario, name, phase.fraction)
