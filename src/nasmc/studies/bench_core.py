@@ -1,12 +1,15 @@
 """What ``nasmc bench`` measures of the compiled core: its floor, the step beside it, every law, the public calls.
 
 - The floor: the Pinocchio calls one control step makes (two regressors for the adaptive laws,
-  four ABA per RK4 step), each timed in C++ on the core's copy of the model, so without Python.
+  four ABA per RK4 step), each timed in C++ on the core's copy of the model, so without Python
+  (the fastest of ten batches: on a shared machine the median of a tight loop mostly measures
+  the other work).
 - The step: a whole :func:`nasmc.simulate` run's wall time per control step (set-up, reference,
   disturbance, logging and packing included).
 - Every law of :data:`nasmc.control.CONTROLLERS` on an arm's nominal preset: µs per loop step and
   the median of the controller's own call.
-- The public dynamics calls of :class:`nasmc.Robot` beside the raw Pinocchio calls from Python.
+- The public dynamics calls of :class:`nasmc.Robot` beside the raw Pinocchio calls from Python,
+  both the fastest of their batches.
 """
 
 from __future__ import annotations
@@ -47,9 +50,13 @@ def floor_us(plant: Robot, model: Robot, law: str, substeps: int, repeats: int =
     rng = np.random.default_rng(0)
     q, dq, _ = plant.random_state(rng)
     plant_arm, model_arm = compiled_arm(plant), compiled_arm(model)
-    total = 4 * substeps * plant_arm.floor_seconds("aba", q, dq, repeats)
+
+    def fastest(arm: Any, call: str) -> float:  # the fastest of 10 batches: other work shares the cores
+        return min(arm.floor_seconds(call, q, dq, max(1, repeats // 10)) for _ in range(10))
+
+    total = 4 * substeps * fastest(plant_arm, "aba")
     for call, count in CALLS_PER_STEP[law]:
-        total += count * model_arm.floor_seconds(call, q, dq, repeats)
+        total += count * fastest(model_arm, call)
     return total * 1e6
 
 
@@ -108,7 +115,7 @@ def public_calls(robot: Robot, calls: int = 20_000) -> dict[str, dict[str, float
 
 
 def _us_per_call(call: Callable[[], Any], calls: int) -> float:
-    """Median over batches of 1000 calls, after a warm-up [µs]."""
+    """The fastest of batches of 1000 calls, after a warm-up [µs] (other work shares the cores)."""
     for _ in range(1000):
         call()
     batches = []
@@ -117,7 +124,7 @@ def _us_per_call(call: Callable[[], Any], calls: int) -> float:
         for _ in range(1000):
             call()
         batches.append((time.perf_counter() - start) * 1e3)
-    return statistics.median(batches)
+    return min(batches)
 
 
 def _median_seconds(run: Callable[[], Any], repeat: int) -> float:
