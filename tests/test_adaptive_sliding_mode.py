@@ -126,7 +126,10 @@ def test_the_plain_law_drifts_and_leakage_bounds_it():
     from nasmc.scenarios import scenario
 
     preset = scenario(load("ur5"), kind="nominal", duration=30.0)
-    gains = preset.gains["adaptive_sliding_mode"]
+    gains = dict(preset.gains["adaptive_sliding_mode"])
+    # Issue 10 designs the adaptation γ = ω_min / 300, slow enough that the drift stays small over
+    # a run; the drift itself needs an adaptation about as fast as the loop to show in 30 s.
+    gains["Lambda"] = (1000.0 * np.asarray(gains["Lambda"])).tolist()
     errors = {}
     for leakage in (0.0, 0.2):
         controller = nasmc.AdaptiveSlidingMode(preset.model, **gains, leakage=leakage)

@@ -39,7 +39,10 @@ def _holds(chosen, name):
 def slow_panda():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", nasmc.DesignWarning)
-        return scenario(load("panda"), derived=True, duration=2.0, control_rate=120.0)
+        # No torque limit: saturation would bound the unstable loop instead of letting it diverge.
+        return dataclasses.replace(
+            scenario(load("panda"), derived=True, duration=2.0, control_rate=150.0), torque_limit=None
+        )
 
 
 def test_a_too_low_rate_is_diagnosed_and_the_advised_rate_holds(slow_panda):
@@ -50,7 +53,9 @@ def test_a_too_low_rate_is_diagnosed_and_the_advised_rate_holds(slow_panda):
     # Followed as a user would on the command line (--rate re-derives the same gains) ...
     with warnings.catch_warnings():  # the design covers all five laws: it asks more than this one needs
         warnings.simplefilter("ignore", nasmc.DesignWarning)
-        followed = scenario(load("panda"), derived=True, duration=2.0, control_rate=advised)
+        followed = dataclasses.replace(
+            scenario(load("panda"), derived=True, duration=2.0, control_rate=advised), torque_limit=None
+        )
     np.testing.assert_allclose(
         followed.gains["adaptive_sliding_mode"]["K1"], slow_panda.gains["adaptive_sliding_mode"]["K1"]
     )
