@@ -114,6 +114,17 @@ def test_claim_is_exclusive_and_released(tmp_path: Path) -> None:
     assert os.listdir(tmp_path) == []
 
 
+def test_claim_without_flock_is_an_exclusive_file(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setattr(output, "fcntl", None)  # a platform without flock
+    with claim(tmp_path / "out"):
+        with pytest.raises(output.OutputBusyError):
+            with claim(tmp_path / "out"):
+                pass
+    with claim(tmp_path / "out"):
+        pass
+    assert os.listdir(tmp_path) == []
+
+
 def test_a_target_created_meanwhile_is_not_overwritten(tmp_path: Path) -> None:
     with pytest.raises(OutputExistsError):
         with output_folder(tmp_path / "out", names=["a.txt"]) as folder:

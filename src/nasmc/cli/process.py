@@ -26,7 +26,7 @@ from typing import Any, NoReturn, TextIO
 from ..errors import Interrupted, NasmcError, NasmcWarning, OutputError
 
 #: Exit status when standard output was closed by its reader (128 + SIGPIPE).
-EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE
+EXIT_BROKEN_PIPE = 128 + 13
 #: Exit status for bad input, and for an output that cannot be written.
 EXIT_BAD_INPUT = 2
 
@@ -85,7 +85,8 @@ def _signals_as_exceptions() -> Iterator[None]:
     def interrupt(number: int, frame: object) -> None:
         raise Interrupted(number)
 
-    previous = {number: signal.signal(number, interrupt) for number in (signal.SIGTERM, signal.SIGHUP)}
+    numbers = [getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name)]
+    previous = {number: signal.signal(number, interrupt) for number in numbers}
     try:
         yield
     finally:

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import fcntl
 import os
 import shutil
 import signal
@@ -36,13 +35,18 @@ from typing import IO, Any
 
 from ..errors import OutputError, OutputExistsError
 
+try:  # POSIX; elsewhere the claim is an exclusively created lock file
+    import fcntl
+except ImportError:  # pragma: no cover - not on the project's platforms
+    fcntl = None  # type: ignore[assignment]
+
 #: A run refuses to start on a filesystem with less free space than this [bytes].
 MIN_FREE_BYTES = 1_000_000
 
 #: Prefixes of the hidden names beside an output (lock file, folder being built, old folder).
 LOCK_PREFIX, PARTIAL_PREFIX, OLD_PREFIX = ".nasmc-lock.", ".nasmc-partial.", ".nasmc-old."
 
-_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+_SIGNALS = {getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name)}
 
 __all__ = [
     "MIN_FREE_BYTES",
@@ -113,7 +117,7 @@ def _check_parent(target: Path) -> Path:
         raise OutputError(target, f"{_first_non_folder(parent)} is not a folder", fix="choose another path")
     try:
         free = os.statvfs(parent)
-    except OSError:
+    except (OSError, AttributeError):  # no statvfs (not POSIX): the writes themselves will tell
         return parent
     if free.f_flag & os.ST_RDONLY:
         raise OutputError(target, "the filesystem is read-only", fix="choose a folder on a writable disk")
@@ -218,32 +222,39 @@ def claim(target: Path) -> Iterator[None]:
         OutputError: The lock file cannot be created.
     """
     lock = target.parent / f"{LOCK_PREFIX}{target.name}"
-    while True:
-        try:
-            descriptor = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
-        except OSError as error:
-            raise _os_error(target, error) from None
-        try:
-            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            os.close(descriptor)
-            raise OutputBusyError(
-                target,
-                "another nasmc process is writing it right now",
-                fix="wait for it to finish, or choose another output path",
-            ) from None
-        try:  # the holder before us may have removed the file we opened: lock the current one
-            same = os.fstat(descriptor).st_ino == os.stat(lock).st_ino
-        except FileNotFoundError:
-            same = False
-        if same:
-            break
-        os.close(descriptor)
+    descriptor = _lock(lock, target)
     try:
         yield
     finally:
         with contextlib.suppress(OSError):
             os.unlink(lock)
+        os.close(descriptor)
+
+
+def _lock(lock: Path, target: Path) -> int:
+    """Open and lock the lock file of ``target``; its descriptor (closing it releases the lock)."""
+    fix = "wait for it to finish, or choose another output path"
+    busy = OutputBusyError(target, "another nasmc process is writing it right now", fix=fix)
+    while True:
+        try:
+            flags = os.O_RDWR | os.O_CREAT | os.O_CLOEXEC | (os.O_EXCL if fcntl is None else 0)
+            descriptor = os.open(lock, flags, 0o644)
+        except FileExistsError:  # only without flock: the file itself is the claim
+            raise busy from None
+        except OSError as error:
+            raise _os_error(target, error) from None
+        if fcntl is None:
+            return descriptor
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(descriptor)
+            raise busy from None
+        try:  # the holder before us may have removed the file we opened: lock the current one
+            if os.fstat(descriptor).st_ino == os.stat(lock).st_ino:
+                return descriptor
+        except FileNotFoundError:
+            pass
         os.close(descriptor)
 
 
@@ -411,7 +422,7 @@ def _remove_stale(target: Path) -> None:
 @contextlib.contextmanager
 def _signals_blocked() -> Iterator[None]:
     """SIGINT, SIGTERM and SIGHUP held back while the block runs (main thread only)."""
-    if threading.current_thread() is not threading.main_thread():
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
         yield
         return
     previous = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
