@@ -75,9 +75,54 @@ def sampled_matrix(feedback: NDArray[np.float64], period: float) -> NDArray[np.f
     return transition - hold @ feedback
 
 
-def spectral_radius(feedback: NDArray[np.float64], period: float, gain: float = 1.0) -> float:
-    """ρ(Φ − Γ g F): the largest |eigenvalue| of the sampled error dynamics (stable below 1)."""
+def spectral_radius(
+    feedback: NDArray[np.float64], period: float, gain: float = 1.0, modes: Modes | None = None
+) -> float:
+    """ρ(Φ − Γ g F): the largest |eigenvalue| of the sampled error dynamics (stable below 1).
+
+    With the ``modes`` of :func:`modes` (F_p and F_d diagonal in one basis) it is computed mode by
+    mode in closed form, O(n) per period instead of an eigenvalue problem of size 2n.
+    """
+    if modes is not None:
+        return _modal_radius(modes, period, gain)
     return float(np.max(np.abs(np.linalg.eigvals(sampled_matrix(gain * feedback, period)))))
+
+
+#: The eigenvalues of F_p and of F_d in a basis that makes both diagonal.
+Modes = tuple[NDArray[np.complex128], NDArray[np.complex128]]
+
+
+def modes(feedback: NDArray[np.float64]) -> Modes | None:
+    """F_p and F_d's eigenvalues in a common eigenbasis, or None when they have none.
+
+    When F_p = V Λ_p V⁻¹ and F_d = V Λ_d V⁻¹ (they commute, e.g. PD gains with Kd ∝ Kp, or the
+    sliding family with one σ for all joints), A = Φ − Γ F is block-diagonal in (V, V): one 2×2
+    block [[1 − T² p / 2, T − T² d / 2], [−T p, 1 − T d]] per mode (p, d), whose eigenvalues have a
+    closed form. Checked, not assumed: F_d must come out diagonal in F_p's basis to 1e-9.
+    """
+    n = feedback.shape[0]
+    proportional, derivative = feedback[:, :n], feedback[:, n:]
+    try:
+        values, vectors = np.linalg.eig(proportional)
+        if np.linalg.cond(vectors) > 1e8:
+            return None
+        derivative_modal = np.linalg.solve(vectors, derivative @ vectors)
+    except np.linalg.LinAlgError:
+        return None
+    diagonal = np.diag(derivative_modal)
+    scale = max(float(np.abs(derivative_modal).max()), float(np.abs(values).max()), 1e-300)
+    if not np.all(np.isfinite(derivative_modal)) or np.abs(derivative_modal - np.diag(diagonal)).max() > 1e-9 * scale:
+        return None
+    return values, diagonal
+
+
+def _modal_radius(modes: Modes, period: float, gain: float) -> float:
+    """ρ(A) from the 2×2 blocks of :func:`modes`: eigenvalues tr/2 ± √(tr²/4 − det)."""
+    p, d = gain * modes[0], gain * modes[1]
+    trace = 2.0 - 0.5 * period**2 * p - period * d
+    determinant = 1.0 - period * d + 0.5 * period**2 * p
+    root = np.sqrt(0.25 * trace * trace - determinant + 0j)
+    return float(max(np.abs(0.5 * trace + root).max(), np.abs(0.5 * trace - root).max()))
 
 
 def lowest_rate(feedback: NDArray[np.float64], margin: float = 1.0) -> float:
@@ -88,22 +133,23 @@ def lowest_rate(feedback: NDArray[np.float64], margin: float = 1.0) -> float:
     :data:`RATE_RANGE`'s top is not enough.
     """
     low, high = RATE_RANGE
-    if not _stable(feedback, 1.0 / high, margin):
+    decoupled = modes(feedback)  # one small eigenvalue problem for the whole search, when it exists
+    if not _stable(feedback, 1.0 / high, margin, decoupled):
         return float("inf")
-    if _stable(feedback, 1.0 / low, margin):
+    if _stable(feedback, 1.0 / low, margin, decoupled):
         return low
     while high / low > 1.001:
         middle = float(np.sqrt(low * high))
-        if _stable(feedback, 1.0 / middle, margin):
+        if _stable(feedback, 1.0 / middle, margin, decoupled):
             high = middle
         else:
             low = middle
     return high
 
 
-def _stable(feedback: NDArray[np.float64], period: float, margin: float) -> bool:
+def _stable(feedback: NDArray[np.float64], period: float, margin: float, decoupled: Modes | None = None) -> bool:
     gains = (1.0, margin) if margin != 1.0 else (1.0,)
-    return all(spectral_radius(feedback, period, gain) < 1.0 for gain in gains)
+    return all(spectral_radius(feedback, period, gain, decoupled) < 1.0 for gain in gains)
 
 
 def _family(controller: Controller) -> str:
@@ -121,4 +167,13 @@ def _gains(controller: Controller) -> dict[str, NDArray[np.float64]]:
     return {name: np.asarray(getattr(controller, name), dtype=float) for name in names if hasattr(controller, name)}
 
 
-__all__ = ["RATE_RANGE", "error_feedback", "feedback_matrix", "lowest_rate", "sampled_matrix", "spectral_radius"]
+__all__ = [
+    "RATE_RANGE",
+    "Modes",
+    "error_feedback",
+    "feedback_matrix",
+    "lowest_rate",
+    "modes",
+    "sampled_matrix",
+    "spectral_radius",
+]
