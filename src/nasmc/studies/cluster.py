@@ -52,12 +52,18 @@ class Runner:
         address: The scheduler's address, ``"local"`` for a LocalCluster nasmc started, or
             ``"serial"``.
         workers: The number of worker threads the batches are spread over.
+        restrict: Addresses of the only workers to use, or None for all.
     """
 
-    def __init__(self, client: Any, address: str, workers: int) -> None:
+    def __init__(self, client: Any, address: str, workers: int, restrict: list[str] | None = None) -> None:
         self.client = client
         self.address = address
         self.workers = workers
+        self.restrict = restrict
+
+    def only(self, worker: str) -> Runner:
+        """A runner on the same client that sends every batch to one worker (by its address)."""
+        return Runner(self.client, self.address, 1, [worker])
 
     def check_workers(self) -> None:
         """Ask every worker to import nasmc, and compare its version with ours.
@@ -105,7 +111,9 @@ class Runner:
 
         tag = uuid.uuid4().hex[:8]
         futures = {
-            self.client.submit(function, first, batch, *rest, key=f"nasmc-batch-{tag}-{index}", pure=False): index
+            self.client.submit(
+                function, first, batch, *rest, key=f"nasmc-batch-{tag}-{index}", pure=False, workers=self.restrict
+            ): index
             for index, batch in enumerate(batches)
         }
         try:

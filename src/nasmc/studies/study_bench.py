@@ -1,16 +1,18 @@
 """Study throughput for ``nasmc bench``: runs per second on 1 and 2 Dask workers, and a run's cost in a study.
 
-All numbers come from the same call on the same machine, each the best of ``repeat`` (the machine
-may be shared): the same study on a LocalCluster of 1 and of 2 worker processes (each warmed up
-first, so that starting the workers, importing nasmc and building the robot are not counted), and a
-bare :func:`nasmc.simulate` of each of the study's runs, one after the other, in the 1-worker
-cluster's worker process just before each timed study. The overhead of a run inside a study is its
-share of the 1-worker study's wall time over the mean bare simulate: scheduling, building the run's
-plant, measuring the row and sending it back.
+All numbers come from one LocalCluster of 2 worker processes (each warmed up first, so that
+starting the workers, importing nasmc and building the robot are not counted), in ``repeat``
+rounds whose medians are reported; each round runs, one after the other, a bare
+:func:`nasmc.simulate` of each of the study's runs in the first worker, the study on that worker
+alone, and the study on both. Interleaving the three keeps them under the same conditions when the
+machine is shared. The overhead of a run inside a study is its share of the 1-worker study's wall
+time over the mean bare simulate: scheduling, building the run's plant, measuring the row and
+sending it back.
 """
 
 from __future__ import annotations
 
+import statistics
 import time
 from collections.abc import Callable
 from typing import Any
@@ -73,7 +75,7 @@ def study_throughput(
     Args:
         runs: Runs of the timed study.
         duration: Simulated time of each run [s].
-        repeat: Repeats of each measurement (the best is kept).
+        repeat: Rounds of the three measurements (medians are reported).
         progress: Called with a short label before each measurement.
 
     Returns:
@@ -84,26 +86,26 @@ def study_throughput(
     """
     say = progress or (lambda _: None)
     definition = {**BENCH_STUDY, "duration": duration, "samples": runs}
-    rates: dict[str, float] = {}
-    bare = row = float("nan")
-    for workers in (1, 2):
-        say(f"study of {runs} runs on {workers} worker(s), best of {repeat}")
-        with connect(workers=workers) as runner:
-            warm = {**definition, "samples": 2 * workers, "seed": 1, "batch_size": 1}
-            study(warm, runner=runner, progress=None)  # workers import nasmc and build the robot
-            timed = {**definition, "batch_size": max(1, runs // (4 * workers))}
-            seconds, bares, rows = [], [], []
-            for _ in range(repeat):
-                if workers == 1:  # a bare simulate in the same worker process, just before: same conditions
-                    bares.append(runner.client.submit(_bare_seconds, definition, pure=False).result())
+    timed = {**definition, "batch_size": max(1, runs // 8)}
+    seconds: dict[str, list[float]] = {"1": [], "2": []}
+    bares, rows = [], []
+    with connect(workers=2) as runner:
+        first, second = sorted(runner.client.scheduler_info()["workers"])
+        alone = runner.only(first)
+        warm = {**definition, "samples": 2, "seed": 1, "batch_size": 1}
+        for worker in (first, second):  # each imports nasmc and builds the robot
+            study(warm, runner=runner.only(worker), progress=None)
+        for attempt in range(repeat):
+            say(f"study of {runs} runs on 1 and on 2 workers, {attempt + 1} of {repeat}")
+            bares.append(runner.client.submit(_bare_seconds, definition, pure=False, workers=[first]).result())
+            for key, chosen in (("1", alone), ("2", runner)):
                 start = time.perf_counter()
-                table = study(timed, runner=runner, progress=None).table
-                seconds.append(time.perf_counter() - start)
-                rows.append(float(table["wall_s"].mean()))
-            if workers == 1:
-                row = min(rows)
-            rates[str(workers)] = runs / min(seconds)
-            bare = min(bares) if bares else bare
+                table = study(timed, runner=chosen, progress=None).table
+                seconds[key].append(time.perf_counter() - start)
+                if key == "1":
+                    rows.append(float(table["wall_s"].mean()))
+    rates = {key: runs / statistics.median(values) for key, values in seconds.items()}
+    bare, row = statistics.median(bares), statistics.median(rows)
     per_run = 1.0 / rates["1"]
     return {
         "study": "two_link preset, adaptive sliding mode, Latin hypercube over mass ±30 % and vibration seeds",
