@@ -27,7 +27,7 @@ from ..model.catalog import load_example
 from ..model.robot import Robot
 from ..simulation.simulator import simulate
 from . import paper, study_bench
-from .bench_core import every_law, floor_us, public_calls
+from .bench_core import every_law, fastest_step, floor_us, public_calls
 from .scenarios import Scenario, scenario
 
 #: The paper's Table 3 figure [µs per call], the target for the two-link controller.
@@ -162,7 +162,7 @@ def run_benchmarks(
     report["controller_speedup_vs_numpy_port"] = port_us / report["controller_us"]["two_link"]
     report["paper_us_per_call"] = PAPER_US_PER_CALL
     report["seconds"] = {"paper": nasmc_seconds, "panda_1khz": panda_seconds, "numpy_port": port_seconds}
-    report.update(_core_report(panda, duration, repeat, calls, (nasmc_seconds, panda_seconds), progress))
+    report.update(_core_report(panda, duration, repeat, calls, progress))
     report["duration_s"] = duration
     report["repeat"] = repeat
     report["machine"] = describe_machine()
@@ -177,7 +177,6 @@ def _core_report(
     duration: float,
     repeat: int,
     calls: int,
-    seconds: tuple[float, float],
     progress: Progress,
 ) -> dict[str, Any]:
     """The compiled core's part: floor and step, every law on ur5 and panda, public calls beside Pinocchio's.
@@ -187,7 +186,6 @@ def _core_report(
         duration: Simulated time of the paper and panda runs [s] (the laws run min(duration, 2 s)).
         repeat: Repeats of each run.
         calls: Calls per public-call measurement.
-        seconds: Median wall time of the paper run and of the panda run [s].
         progress: Shows one phase per measurement.
     """
     with progress.phase("C++ floor: the Pinocchio calls of one step", total=2, unit="runs") as phase:
@@ -196,10 +194,17 @@ def _core_report(
         phase.advance()
         floor["panda_1khz"] = floor_us(panda.plant, panda.model, ADAPTIVE, 1)
         phase.advance()
-    step = {
-        "paper": seconds[0] / round(duration * paper.CONTROL_RATE) * 1e6,
-        "panda_1khz": seconds[1] / round(duration * 1000.0) * 1e6,
-    }
+    with progress.phase("steps beside the floor (fastest of the runs)", total=2, unit="runs") as phase:
+        step, loop = {}, {}
+        paper_steps = round(duration * paper.CONTROL_RATE)
+        step["paper"], loop["paper"] = fastest_step(lambda: paper.run(duration=duration), paper_steps, repeat)
+        phase.advance()
+
+        def panda_run() -> Any:
+            return simulate(panda.plant, panda.controller(ADAPTIVE), panda.reference, duration, 1000.0)
+
+        step["panda_1khz"], loop["panda_1khz"] = fastest_step(panda_run, round(duration * 1000.0), repeat)
+        phase.advance()
     laws = {}
     for name in ("ur5", "panda"):
         with progress.phase(f"every controller on {name}", total=1, unit="robots") as phase:
@@ -212,7 +217,9 @@ def _core_report(
         "path": "compiled core" if compiled_core.enabled() else "reference NumPy path",
         "floor_us": floor,
         "step_us": step,
+        "loop_step_us": loop,
         "step_over_floor": {key: step[key] / floor[key] if floor[key] else None for key in step},
+        "loop_over_floor": {key: loop[key] / floor[key] if floor[key] else None for key in loop},
         "laws": laws,
         "public_calls_us": public,
     }
@@ -245,14 +252,16 @@ def format_report(report: dict[str, Any]) -> str:
 def _format_core(report: dict[str, Any]) -> list[str]:
     """The compiled core's lines of the text report."""
     floor, step, ratio = report["floor_us"], report["step_us"], report["step_over_floor"]
+    loop, loop_ratio = report["loop_step_us"], report["loop_over_floor"]
     lines = [
         "",
-        f"Path: {report['path']}. µs per control step of a whole run, beside the C++ floor of its Pinocchio calls:",
+        f"Path: {report['path']}. µs per control step (fastest run): whole run / its loop, beside the C++ floor",
+        "of the step's Pinocchio calls:",
     ]
     for key, label in (("paper", "paper run, 10 kHz"), ("panda_1khz", "panda run, 1 kHz")):
         shown = "n/a" if floor[key] is None else f"{floor[key]:.2f}"
-        times = "" if ratio[key] is None else f"   ({ratio[key]:.2f}× the floor)"
-        lines.append(f"  {label:36s}{step[key]:8.2f} µs   floor {shown} µs{times}")
+        times = "" if ratio[key] is None else f"   ({ratio[key]:.2f}× / {loop_ratio[key]:.2f}× the floor)"
+        lines.append(f"  {label:30s}{step[key]:7.2f} / {loop[key]:5.2f} µs   floor {shown} µs{times}")
     for robot, laws in report["laws"].items():
         lines.append(f"Every controller on {robot} (nominal preset, 1 kHz): µs per loop step / per controller call")
         lines += [f"  {name:36s}{t['step_us']:8.2f} / {t['controller_us']:6.2f}" for name, t in laws.items()]

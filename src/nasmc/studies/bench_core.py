@@ -65,6 +65,20 @@ def step_us(run: Callable[[], Any], steps: int, repeat: int) -> float:
     return _median_seconds(run, repeat) / steps * 1e6
 
 
+def fastest_step(run: Callable[[], Any], steps: int, repeat: int) -> tuple[float, float]:
+    """The fastest of ``repeat`` runs [µs per control step]: the whole run, and its loop alone.
+
+    ``run`` returns the :class:`~nasmc.Result`, whose ``meta["timing"]["wall_s"]`` is its loop.
+    """
+    best = (np.inf, np.inf)
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = run()
+        whole = time.perf_counter() - start
+        best = min(best, (whole, result.meta["timing"]["wall_s"]))
+    return best[0] / steps * 1e6, best[1] / steps * 1e6
+
+
 def every_law(scenario: Any, duration: float, repeat: int) -> dict[str, dict[str, float]]:
     """Per law of the scenario: µs per loop step and the median µs of the controller's call in the loop."""
     rate = scenario.control_rate
