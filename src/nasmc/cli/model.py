@@ -25,9 +25,9 @@ def _run_check_skew(args: argparse.Namespace) -> int:
     else:
         verdict = "holds" if report.ok else "DOES NOT hold"
         print(f"Property 1 (Ṁ − 2C skew-symmetric) {verdict} for {robot.name} ({robot.ndof} DOF)")
-        print(f"  samples:                       {report.samples} (seed {args.seed})")
+        print(f"  samples:                               {report.samples} (seed {args.seed})")
         print(f"  worst ‖N + Nᵀ‖ / (‖Ṁ‖ + 2‖C‖ + floor): {report.max_rel_error:.3e} (tolerance {report.tolerance:.0e})")
-        print(f"  worst |xᵀ(Ṁ − 2C)x|, ‖x‖ = 1:   {report.max_quadratic_form:.3e} N·m·s")
+        print(f"  worst |xᵀ(Ṁ − 2C)x|, ‖x‖ = 1:           {report.max_quadratic_form:.3e} N·m·s")
         print("  Ṁ from central finite differences of M(q) along dq; C from Pinocchio.")
     return 0 if report.ok else 1
 
