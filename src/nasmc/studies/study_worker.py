@@ -192,7 +192,8 @@ def run_one(study: Study, run: RunSpec, keep_runs: str | None = None) -> dict[st
     row["us_per_call"] = float(measured.us_per_call or math.nan)
     row["wall_s"] = time.perf_counter() - start
     if keep_runs is not None:
-        result.save(Path(keep_runs) / f"run-{run.index:06d}.npz")
+        # a resumed study may rerun a run whose file an interrupted batch saved: the same seed, the same run
+        result.save(Path(keep_runs) / f"run-{run.index:06d}.npz", overwrite=True)
     return row
 
 
