@@ -241,8 +241,12 @@ def _payload(base: Scenario, values: Mapping[str, Any]) -> Payload | None:
     for axis, key in enumerate(keys[1:]):
         if key in values:
             offset[axis] = float(values[key])
-    start, end = (old.start, old.end) if old is not None else (0.3 * base.duration, 0.7 * base.duration)
-    return Payload(mass, (offset[0], offset[1], offset[2]), start, end) if mass > 0 else None
+    if mass <= 0:
+        return None
+    position = (offset[0], offset[1], offset[2])
+    if old is not None:  # the scenario's payload: same carrier joint and times
+        return dataclasses.replace(old, mass=mass, offset=position)
+    return Payload(mass, position, 0.3 * base.duration, 0.7 * base.duration)
 
 
 def _vibrations(disturbance: Disturbance | None) -> list[GaussianVibration]:
