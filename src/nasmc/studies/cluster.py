@@ -149,8 +149,8 @@ def connect(workers: int | None = None, scheduler: str | None = None) -> Iterato
 
     if address is None:
         count = workers or os.cpu_count() or 1
-        with (
-            LocalCluster(
+        try:
+            cluster = LocalCluster(
                 n_workers=count,
                 threads_per_worker=1,
                 processes=True,
@@ -158,9 +158,14 @@ def connect(workers: int | None = None, scheduler: str | None = None) -> Iterato
                 dashboard_address="127.0.0.1:0",  # Dask's HTTP endpoint on a free loopback port
                 scheduler_kwargs={"dashboard": False},  # no dashboard
                 silence_logs=logging.ERROR,
-            ) as cluster,
-            Client(cluster) as client,
-        ):
+            )
+        except RuntimeError as error:  # e.g. "Nanny failed to start" when a script has no main guard
+            raise ClusterError(
+                "local",
+                f"the worker processes did not start ({error}); in a script, call nasmc.study under "
+                '`if __name__ == "__main__":` (each worker process imports the script), or pass workers=0',
+            ) from None
+        with cluster, Client(cluster) as client:
             runner = Runner(client, "local", count)
             runner.check_workers()
             yield runner
