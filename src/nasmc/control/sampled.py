@@ -28,6 +28,8 @@ linearisation (the design keeps both slow or small, see ``docs/arms.md``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
@@ -125,30 +127,106 @@ def _modal_radius(modes: Modes, period: float, gain: float) -> float:
     return float(max(np.abs(0.5 * trace + root).max(), np.abs(0.5 * trace - root).max()))
 
 
-def lowest_rate(feedback: NDArray[np.float64], margin: float = 1.0) -> float:
+def lowest_rate(
+    feedback: NDArray[np.float64],
+    margin: float = 1.0,
+    *,
+    unstable_below: float = 0.0,
+    stable_above: float = float("inf"),
+) -> float:
     """The lowest control rate [Hz] at which ρ < 1 for the gain multiplied by 1 and by ``margin``.
 
     Found by bisection on a log scale to 0.1 %; ρ decreases towards 1 from below as the rate
     grows, so every rate above the returned one is stable too. ``inf`` when even
-    :data:`RATE_RANGE`'s top is not enough.
+    :data:`RATE_RANGE`'s top is not enough. Rates below ``unstable_below`` or above
+    ``stable_above`` (known from :func:`rate_bounds`) are decided without an eigenvalue problem;
+    the bisection visits the same rates, so the result is the same.
     """
     low, high = RATE_RANGE
-    decoupled = modes(feedback)  # one small eigenvalue problem for the whole search, when it exists
-    if not _stable(feedback, 1.0 / high, margin, decoupled):
+    decoupled = modes(feedback) if np.isinf(stable_above) else None
+
+    def stable(rate: float) -> bool:
+        if rate < unstable_below:
+            return False
+        if rate > stable_above:
+            return True
+        return _stable(feedback, 1.0 / rate, margin, decoupled)
+
+    if not stable(high):
         return float("inf")
-    if _stable(feedback, 1.0 / low, margin, decoupled):
+    if stable(low):
         return low
     while high / low > 1.001:
         middle = float(np.sqrt(low * high))
-        if _stable(feedback, 1.0 / middle, margin, decoupled):
+        if stable(middle):
             high = middle
         else:
             low = middle
     return high
 
 
+def flip_rate(feedback: NDArray[np.float64], gain: float = 1.0) -> float:
+    """The rate [Hz] below which A = Φ − Γ g F has an eigenvalue beyond −1 (a flip instability).
+
+    det(A + I) = det(4 I − 2 T g F_d) · ... vanishes where T g λ = 2 for a real eigenvalue λ of F_d
+    (the error's characteristic equation (z − 1)² I + T g (z − 1) F_d + T² g (z + 1) F_p / 2 at
+    z = −1), so the loop is unstable at every rate below g λ_max / 2.
+    """
+    n = feedback.shape[0]
+    values = np.linalg.eigvals(feedback[:, n:])
+    scale = max(float(np.abs(values).max()), 1e-300)
+    real = values.real[(np.abs(values.imag) <= 1e-12 * scale) & (values.real > 0)]
+    return 0.5 * gain * float(real.max()) if real.size else 0.0
+
+
+def pd_rate_bounds(
+    mass: NDArray[np.float64], kp: NDArray[np.float64], kd: NDArray[np.float64], margin: float
+) -> tuple[float, float]:
+    """Exact stability bounds of PD feedback F = M⁻¹ [Kp, Kd] (diagonal Kp, Kd > 0, M symmetric > 0).
+
+    With z = (1 + s) / (1 − s) and M times the characteristic equation, the sampled loop is the
+    symmetric pencil s² (4 M − 2 T g Kd) + s T g (2 Kd − T Kp) + T² g Kp. It is stable when all three
+    coefficients are positive definite, and has a real root s > 0 (|z| > 1) when the first is
+    indefinite. So the loop is unstable below r_flip = g λ_max(Kd^½ M⁻¹ Kd^½) / 2 and stable above
+    max(r_flip, max Kp / (2 Kd)); g = ``margin`` binds for margin ≥ 1.
+
+    Returns:
+        (unstable below, stable above) [Hz].
+    """
+    root = np.sqrt(kd)
+    values = np.linalg.eigvalsh(root[:, None] * np.linalg.inv(mass) * root[None, :])
+    flip = 0.5 * max(margin, 1.0) * float(values.max())
+    return flip, max(flip, float(np.max(kp / (2.0 * kd))))
+
+
+def lowest_rate_along(
+    feedbacks: list[NDArray[np.float64]],
+    margin: float,
+    bounds: list[tuple[float, float]],
+    progress: Callable[[float], None] | None = None,
+) -> float:
+    """max_i :func:`lowest_rate` over the points' feedbacks, with as few eigenvalue problems as possible.
+
+    The points are taken in decreasing order of their lower bound; a point stable at the largest
+    rate found so far cannot raise the maximum (every rate above a point's lowest is stable,
+    and the bisection's result only grows with the point's lowest rate), so it costs one check.
+    """
+    best = -float("inf")
+    order = np.argsort([-bound[0] for bound in bounds], kind="stable")
+    for count, index in enumerate(order):
+        low, high = bounds[index]
+        feedback = feedbacks[index]
+        decoupled = modes(feedback) if np.isinf(high) and best >= low else None
+        known = best == float("inf") or best > high
+        if not (known or (best >= low and _stable(feedback, 1.0 / best, margin, decoupled))):
+            best = max(best, lowest_rate(feedback, margin, unstable_below=max(low, best), stable_above=high))
+        if progress is not None:
+            progress((count + 1) / len(order))
+    return best
+
+
 def _stable(feedback: NDArray[np.float64], period: float, margin: float, decoupled: Modes | None = None) -> bool:
-    gains = (1.0, margin) if margin != 1.0 else (1.0,)
+    gains = (margin, 1.0) if margin != 1.0 else (1.0,)  # the margin's gain is the one that fails first
     return all(spectral_radius(feedback, period, gain, decoupled) < 1.0 for gain in gains)
 
 
@@ -172,8 +250,11 @@ __all__ = [
     "Modes",
     "error_feedback",
     "feedback_matrix",
+    "flip_rate",
     "lowest_rate",
+    "lowest_rate_along",
     "modes",
+    "pd_rate_bounds",
     "sampled_matrix",
     "spectral_radius",
 ]

@@ -10,6 +10,7 @@ URDF's effort limits where it gives them.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
@@ -70,6 +71,7 @@ def derive_scenario(
     seed: int = 0,
     name: str | None = None,
     arm_only: bool = True,
+    progress: Callable[[float], None] | None = None,
 ) -> Scenario:
     """A scenario for any robot, with defaults derived from it (rules in :mod:`.design` and :mod:`.loads`).
 
@@ -88,6 +90,8 @@ def derive_scenario(
         seed: Seed of the vibration.
         name: A name for the scenario.
         arm_only: Lock the end-effector joints and side branches (:func:`arm_model`).
+        progress: Called with the fraction of the derivation done (0 … 1); the rate search of the
+            design is most of it for a long chain.
 
     Returns:
         The scenario; ``scenario.design`` holds the design's figures.
@@ -103,7 +107,11 @@ def derive_scenario(
     torque, acceleration, peak = loads.torque_mismatch(
         model, reference, times, plants, loads.VIBRATION_SIGMAS * vibration
     )
-    design = _design(model, reference, control_rate, (torque, acceleration), peak, span)
+    report = progress or (lambda fraction: None)
+    report(0.1)
+    search = lambda fraction: report(0.1 + 0.6 * fraction)  # noqa: E731
+    design = _design(model, reference, control_rate, (torque, acceleration), peak, span, search)
+    report(0.7)
     notes = (
         *((arm_note,) if arm_note else ()),
         payload_note,
@@ -116,6 +124,8 @@ def derive_scenario(
         f"{ADAPTATION_FRACTION * design.omega.min():.3g} 1/s",
         f"plant: every body × {mass_factor:g}; payload from 30 % to 70 % of the run",
     )
+    gains = controller_gains(model, reference, design, vibration, span)
+    report(1.0)
     return Scenario(
         name=name or f"{model.name}, defaults derived from the robot",
         model=model,
@@ -123,7 +133,7 @@ def derive_scenario(
         reference=reference,
         duration=duration,
         control_rate=design.control_rate,
-        gains=controller_gains(model, reference, design, vibration, span),
+        gains=gains,
         disturbance=GaussianVibration(vibration**2, loads.VIBRATION_SAMPLE_TIME, seed=seed),
         payload=Payload(payload.mass, payload.offset, 0.3 * duration, 0.7 * duration, payload.joint),
         mass_factor=float(mass_factor),
@@ -161,14 +171,23 @@ def _design(
     forcing: tuple[np.ndarray, np.ndarray],
     peak: np.ndarray,
     span: float,
+    progress: Callable[[float], None] | None = None,
 ) -> GainDesign:
     """The design at the requested rate, or at the lowest round rate that meets it."""
-    first = evaluate_design(robot, reference, 1000.0 if requested is None else requested, forcing, peak, span)
+    first = evaluate_design(
+        robot,
+        reference,
+        1000.0 if requested is None else requested,
+        forcing,
+        peak,
+        span,
+        progress=progress,
+        radii=requested is not None,  # else ρ is computed once, at the chosen rate
+    )
     design = first
     if requested is None:
         rate = round_rate(first.lowest_rate)
-        if rate != first.control_rate:
-            design = evaluate_design(robot, reference, rate, forcing, peak, span)
+        design = evaluate_design(robot, reference, rate, forcing, peak, span, lowest_rates=first.lowest_rates)
     elif not first.rate_met:
         warnings.warn(f"{robot.name}: {first.advice()}", DesignWarning, stacklevel=4)
     if not design.effort_met:

@@ -46,6 +46,7 @@ The rule (``docs/arms.md`` explains it with the numbers of every arm):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,7 +55,7 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from ...common.validation import positive_number
-from ...control.sampled import error_feedback, lowest_rate, spectral_radius
+from ...control.sampled import error_feedback, flip_rate, lowest_rate_along, pd_rate_bounds, spectral_radius
 from ...model.robot import Robot
 from ...signals.references import Reference
 from .loads import VIBRATION_SAMPLE_TIME, VIBRATION_SIGMAS
@@ -244,24 +245,60 @@ def family_gains(
 
 
 def sampled_stability(
-    robot: Robot, positions: NDArray[np.float64], gains: dict[str, dict[str, NDArray[np.float64]]], rate: float
+    robot: Robot,
+    positions: NDArray[np.float64],
+    gains: dict[str, dict[str, NDArray[np.float64]]],
+    rate: float,
+    *,
+    lowest: dict[str, float] | None = None,
+    progress: Callable[[float], None] | None = None,
+    radii: bool = True,
 ) -> tuple[dict[str, float], dict[str, float], dict[str, float]]:
-    """Per family: the lowest rate meeting the margin [Hz], and ρ at ``rate`` (nominal, margin)."""
-    lowest: dict[str, float] = {}
+    """Per family: the lowest rate meeting the margin [Hz], and ρ at ``rate`` (nominal, margin).
+
+    The mass matrices and feedbacks are computed once per point; the lowest rates (which do not
+    depend on ``rate``) are taken from ``lowest`` when given, else searched with
+    :func:`~nasmc.control.sampled.lowest_rate_along` (exact bounds for PD, the flip bound for the
+    others). ``progress`` is called with the fraction done (0 … 1). With ``radii=False`` ρ is
+    not computed (NaN), for a design whose rate is still to be chosen.
+    """
+    masses = [robot.mass_matrix(q) for q in positions]
+    found: dict[str, float] = {}
     nominal: dict[str, float] = {}
     margin: dict[str, float] = {}
     period = 1.0 / rate
-    for family, values in gains.items():
-        rates, radii, margins = [], [], []
-        for q in positions:
-            feedback = error_feedback(family, robot.mass_matrix(q), values)
-            if feedback is None:  # not one of the three families
-                continue
-            rates.append(lowest_rate(feedback, GAIN_MARGIN))
-            radii.append(spectral_radius(feedback, period))
-            margins.append(spectral_radius(feedback, period, GAIN_MARGIN))
-        lowest[family], nominal[family], margin[family] = max(rates), max(radii), max(margins)
-    return lowest, nominal, margin
+    families = list(gains)
+    for number, (family, values) in enumerate(gains.items()):
+        feedbacks = [error_feedback(family, mass, values) for mass in masses]
+        if any(feedback is None for feedback in feedbacks):  # not one of the three families
+            continue
+        if lowest is not None and family in lowest:
+            found[family] = lowest[family]
+        else:
+            pairs = zip(masses, feedbacks, strict=True)
+            bounds = [_rate_bounds(family, values, mass, feedback) for mass, feedback in pairs]
+            step = None if progress is None else _share(progress, number, len(families))
+            found[family] = lowest_rate_along(feedbacks, GAIN_MARGIN, bounds, step)  # type: ignore[arg-type]
+        if not radii:
+            nominal[family] = margin[family] = float("nan")
+            continue
+        nominal[family] = max(spectral_radius(feedback, period) for feedback in feedbacks)  # type: ignore[arg-type]
+        margin[family] = max(spectral_radius(feedback, period, GAIN_MARGIN) for feedback in feedbacks)  # type: ignore[arg-type]
+    return found, nominal, margin
+
+
+def _rate_bounds(
+    family: str, values: dict[str, NDArray[np.float64]], mass: NDArray[np.float64], feedback: NDArray[np.float64]
+) -> tuple[float, float]:
+    """Rates [Hz] below which the family's sampled loop is unstable and above which it is stable (inf: unknown)."""
+    if family == "pd":
+        return pd_rate_bounds(mass, values["Kp"], values["Kd"], GAIN_MARGIN)
+    return flip_rate(feedback, GAIN_MARGIN), float("inf")
+
+
+def _share(progress: Callable[[float], None], number: int, count: int) -> Callable[[float], None]:
+    """A progress callback for part ``number`` of ``count`` equal parts."""
+    return lambda fraction: progress((number + fraction) / count)
 
 
 def evaluate_design(
@@ -271,6 +308,10 @@ def evaluate_design(
     forcing: tuple[NDArray[np.float64], NDArray[np.float64]],
     peak_torque: NDArray[np.float64],
     span: float,
+    *,
+    lowest_rates: dict[str, float] | None = None,
+    progress: Callable[[float], None] | None = None,
+    radii: bool = True,
 ) -> GainDesign:
     """The design of step 1 to 5 for a forcing (F [N·m], M̂⁻¹ F [rad/s²]) at a control rate [Hz].
 
@@ -281,6 +322,10 @@ def evaluate_design(
         forcing: F_i and its acceleration form (:func:`.loads.torque_mismatch` plus the vibration).
         peak_torque: The loaded plant's peak ideal torque along the reference [N·m].
         span: The time span of the reference that is sampled [s].
+        lowest_rates: The lowest rates of a design of the same arm, reference and forcing at another
+            rate (they do not depend on the rate), to skip their search.
+        progress: Called with the fraction of the rate search done (0 … 1).
+        radii: Compute ρ at ``rate`` (NaN without).
     """
     rate = positive_number("control_rate", rate)
     times = np.linspace(0.0, span, DESIGN_SAMPLES)
@@ -288,7 +333,9 @@ def evaluate_design(
     fastest = float(np.max(getattr(reference, "angular_frequency", np.zeros(1)), initial=0.0)) or 2 * np.pi / span
     inertia, omega, omega_ct = design_frequencies(robot, positions, forcing[0], forcing[1], fastest)
     gains = family_gains(inertia, omega, omega_ct)
-    lowest, nominal, margin = sampled_stability(robot, positions[::2], gains, rate)
+    lowest, nominal, margin = sampled_stability(
+        robot, positions[::2], gains, rate, lowest=lowest_rates, progress=progress, radii=radii
+    )
     q0, dq0, ddq0 = (values[0] for values in reference.evaluate(np.zeros(1)))
     return GainDesign(
         control_rate=rate,

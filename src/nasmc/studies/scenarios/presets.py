@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import cache
 
 import numpy as np
@@ -34,6 +35,7 @@ def scenario(
     duration: float | None = None,
     control_rate: float | None = None,
     arm_only: bool = True,
+    progress: Callable[[float], None] | None = None,
 ) -> Scenario:
     """The scenario for a robot: its preset if it has one, else defaults derived from it.
 
@@ -47,6 +49,7 @@ def scenario(
             (at least 1 kHz). Derived gains do not depend on it (docs/arms.md); the two-link
             preset keeps the paper's gains.
         arm_only: For derived defaults, lock the end-effector joints and side branches.
+        progress: For derived defaults, called with the fraction of the derivation done (0 … 1).
 
     Returns:
         The scenario.
@@ -66,7 +69,9 @@ def scenario(
     elif name == "panda":
         result = panda_scenario(robot, duration=duration, control_rate=control_rate)
     else:
-        result = derive_scenario(robot, duration=duration, control_rate=control_rate, arm_only=arm_only)
+        result = derive_scenario(
+            robot, duration=duration, control_rate=control_rate, arm_only=arm_only, progress=progress
+        )
     return nominal(result) if kind == "nominal" else result
 
 
