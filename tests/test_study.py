@@ -109,6 +109,8 @@ def test_latin_hypercube_puts_one_point_in_each_stratum() -> None:
 def test_seeds_come_from_the_study_seed_and_the_point() -> None:
     runs = parse_study(SMALL).runs()
     assert len(runs) == 8
+    children = np.random.SeedSequence(3).spawn(4)  # the study seed's children, one per sample point
+    assert [run.seed for run in runs[::2]] == [int(child.generate_state(1)[0]) for child in children]
     for run in runs:
         expected = np.random.SeedSequence(3, spawn_key=(run.point,)).generate_state(1)[0]
         assert run.seed == expected
