@@ -289,3 +289,20 @@ def test_analysis_commands_json_names_what_produced_it(argv, robot, tmp_path, ca
         assert Path(report["figure"]).is_file()
     else:
         assert Path(report["file"]).is_file()
+
+
+def test_a_payload_factor_without_a_scenario_payload_hangs_at_the_tool() -> None:
+    """A nominal scenario has no payload; a study's payload then goes where the derived one would:
+    on the joint that carries the tool frame, at the tool (not on the last joint in Pinocchio's order)."""
+    from nasmc.studies.scenarios.loads import tool_placement
+
+    chosen = parse_study({**SMALL, "robot": "panda", "scenario": "nominal", "factors": {"payload_mass": [0.5]}})
+    base = base_scenario(chosen)
+    assert base.payload is None
+    scenario, _, _ = run_scenario(base, chosen, chosen.runs()[0])
+    joint, offset = tool_placement(base.model)
+    assert scenario.payload.joint == joint and scenario.payload.offset == offset and scenario.payload.mass == 0.5
+    loaded = scenario.plant_changes[0][1]
+    added = loaded.parameters - scenario.plant.parameters
+    body = loaded.body_names.index(joint)
+    assert np.isclose(added[10 * body], 0.5) and np.allclose(np.delete(added, range(10 * body, 10 * body + 10)), 0)

@@ -13,7 +13,8 @@ Factors (every one optional; a factor left out keeps the base scenario's value):
 ``mass_scale.BODY``       an extra factor on one body (a name of :attr:`Robot.body_names`) [-]
 ``payload_mass``          the payload carried mid-run [kg] (its times: the base scenario's, else
                           30 % to 70 % of the run)
-``payload_x/_y/_z``       the payload's position in the carrying joint's frame [m]
+``payload_x/_y/_z``       the payload's position in the carrying joint's frame [m] (the scenario's
+                          payload joint, else the one carrying the tool frame; default at the tool)
 ``vibration_seed``        seed of the Gaussian vibration, or ``"spawn"``: a seed per sample point
                           from the study seed (``SeedSequence(seed, spawn_key=(point,))``)
 ``vibration_level``       factor on the vibration's standard deviation [-]

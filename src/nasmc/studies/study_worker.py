@@ -29,6 +29,7 @@ from ..signals.uncertainty import scaled_inertia
 from ..simulation.simulator import simulate
 from .compare import measure
 from .scenarios import Payload, Scenario
+from .scenarios.loads import tool_placement
 from .study_definition import RunSpec, Study, parse_study
 
 #: Base scenarios built in this process, by :func:`base_key` (one per robot and scenario options).
@@ -237,7 +238,8 @@ def _payload(base: Scenario, values: Mapping[str, Any]) -> Payload | None:
         return base.payload
     old = base.payload
     mass = float(values.get("payload_mass", old.mass if old is not None else 0.0))
-    offset = list(old.offset) if old is not None else [0.0, 0.0, 0.0]
+    carrier, tool_offset = tool_placement(base.model)
+    offset = list(old.offset) if old is not None else list(tool_offset)
     for axis, key in enumerate(keys[1:]):
         if key in values:
             offset[axis] = float(values[key])
@@ -246,7 +248,7 @@ def _payload(base: Scenario, values: Mapping[str, Any]) -> Payload | None:
     position = (offset[0], offset[1], offset[2])
     if old is not None:  # the scenario's payload: same carrier joint and times
         return dataclasses.replace(old, mass=mass, offset=position)
-    return Payload(mass, position, 0.3 * base.duration, 0.7 * base.duration)
+    return Payload(mass, position, 0.3 * base.duration, 0.7 * base.duration, joint=carrier)
 
 
 def _vibrations(disturbance: Disturbance | None) -> list[GaussianVibration]:
