@@ -18,6 +18,7 @@ import os
 import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from types import ModuleType
 
 import pinocchio  # noqa: F401  (loads libpinocchio_default before the extension needs it)
@@ -43,7 +44,10 @@ try:
     from . import _core as _extension
 except ImportError as error:  # pragma: no cover - only where the package was installed without a compiler
     _extension: ModuleType | None = None  # type: ignore[no-redef]
-    _missing = f"{type(error).__name__}: {error}"
+    if any(Path(__file__).parent.glob("_core*")):  # built, but it does not load (e.g. libpinocchio missing)
+        _missing = f"{type(error).__name__}: {error}"
+    else:
+        _missing = "the extension nasmc.compiled._core was not built: no C++ compiler at install time"
 else:
     _missing = ""
 
@@ -98,9 +102,9 @@ def _warn_missing() -> None:
     _warned = True
     if _extension is None:
         warnings.warn(
-            "nasmc's compiled core is not installed (it is built by `pip install .` when a C++ compiler is "
-            f"present; {_missing}): using the reference NumPy path, several times slower. Install g++ and "
-            "reinstall nasmc, or set NASMC_PURE_PYTHON=1 to choose the reference path and silence this warning.",
+            f"nasmc's compiled core is not installed ({_missing}): using the reference NumPy path, several "
+            "times slower. Install a C++ compiler (g++) and reinstall nasmc (`pip install .`), "
+            "or set NASMC_PURE_PYTHON=1 to choose the reference path and silence this warning.",
             CompiledCoreWarning,
             stacklevel=3,
         )
