@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from ...common.validation import positive_number
@@ -419,20 +420,63 @@ def adaptation_gains(
     times = np.linspace(0.0, duration, 100)
     positions, velocities, accelerations = reference.evaluate(times)
     energy, jitter = np.zeros(base.rank), np.zeros(base.rank)
-    zero = np.zeros(n)
     for q, dq, ddq in zip(positions, velocities, accelerations, strict=True):
-        regressor = base.reduce_regressor(robot.regressor(q, dq, dq, ddq))  # (ndof, rank)
-        energy += np.sum(regressor**2 / k1[:, None], axis=0)
-        if np.any(noise):
-            still = base.reduce_regressor(robot.regressor(q, zero, zero, zero))
-            for k in np.flatnonzero(noise):
-                push = base.reduce_regressor(robot.regressor(q, zero, zero, noise[k] * np.eye(n)[k])) - still
-                jitter += np.sum(push**2 / k1[:, None], axis=0)
+        sums = regressor_sums(robot, q, dq, ddq, noise, 1.0 / k1)
+        energy += sums[0][base.columns]
+        jitter += sums[1][base.columns]
     energy /= times.shape[0]
     jitter /= times.shape[0]
     excited = energy >= EXCITATION_THRESHOLD * energy.max()
     total = np.maximum(energy + jitter, ENERGY_FLOOR * float((energy + jitter).max()))
     return np.where(excited, positive_number("rate", rate) / total, 0.0)
+
+
+def regressor_sums(
+    robot: Robot,
+    q: NDArray[np.float64],
+    dq: NDArray[np.float64],
+    ddq: NDArray[np.float64],
+    noise: NDArray[np.float64],
+    weights: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Σ_i w_i Y_ij² and Σ_i w_i Σ_k (Y_M,ij(e_k) a_k)² for every standard parameter j, in O(n²).
+
+    The regressor Y(q, q̇, q̇, q̈) (Pinocchio's, gravity included) is Σ_b J_bᵀ R_b with J_b the
+    local Jacobian of body b and R_b = bodyRegressor(v_b, a_b − g_b) (6 × 10) its body's; the
+    acceleration part for a unit q̈_k is J_bᵀ P_p J_b e_k with P_p a_b = bodyRegressor(0, a_b)[:, p].
+    So the sums over joints i (and accelerations k) are 6 × 6 quadratic forms per body:
+    Σ_i w_i Y_i,bp² = R_bpᵀ (J_b W J_bᵀ) R_bp and Σ_ik w_i a_k² (J_bᵀ P_p J_b)_ik² =
+    tr(P_p (J_b A² J_bᵀ) P_pᵀ (J_b W J_bᵀ)): no regressor of size n × 10 n, and not n of them.
+
+    Args:
+        robot: The model.
+        q: Joint positions [rad].
+        dq: Joint velocities (= q̇_r) [rad/s].
+        ddq: Joint accelerations (= q̈_r) [rad/s²].
+        noise: a_k per joint [rad/s²].
+        weights: w_i per joint (here 1 / K1_i).
+
+    Returns:
+        The two sums, each of shape (10·bodies,).
+    """
+    model, data = robot.model, robot.data
+    configuration = robot.configuration(q)
+    pin.forwardKinematics(model, data, configuration, dq, ddq)
+    pin.computeJointJacobians(model, data, configuration)
+    unit = np.eye(6)
+    basis = np.stack([pin.bodyRegressor(pin.Motion.Zero(), pin.Motion(unit[m])) for m in range(6)], axis=2)
+    down = pin.Motion(-model.gravity.linear, np.zeros(3))
+    energy, jitter = np.zeros(10 * (model.njoints - 1)), np.zeros(10 * (model.njoints - 1))
+    for joint in range(1, model.njoints):
+        jacobian = pin.getJointJacobian(model, data, joint, pin.LOCAL)  # (6, n)
+        weighted = (jacobian * weights) @ jacobian.T
+        body = pin.bodyRegressor(data.v[joint], data.a[joint] + data.oMi[joint].actInv(down))  # (6, 10)
+        block = slice(10 * (joint - 1), 10 * joint)
+        energy[block] = np.einsum("fp,fg,gp->p", body, weighted, body)
+        if np.any(noise):
+            shaken = (jacobian * noise**2) @ jacobian.T
+            jitter[block] = np.einsum("fpa,ab,gpb,fg->p", basis, shaken, basis, weighted)
+    return energy, jitter
 
 
 def _short(values: NDArray[np.float64]) -> str:
