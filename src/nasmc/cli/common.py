@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -94,19 +96,44 @@ def scenario_from(args: argparse.Namespace) -> Scenario:
     locks = parse_locks(getattr(args, "lock", []))
     unlock_all = bool(getattr(args, "unlock_all", False))
     robot = resolve_robot(args.robot, locked_joints=locks, unlock_all=unlock_all, tip=getattr(args, "tip", None))
-    chosen = scenario(
-        robot,
-        kind=args.scenario,
-        derived=args.derived,
-        duration=args.duration,
-        control_rate=args.rate,
-        arm_only=not unlock_all,
-    )
+    with contextlib.ExitStack() as stack:
+        chosen = scenario(
+            robot,
+            kind=args.scenario,
+            derived=args.derived,
+            duration=args.duration,
+            control_rate=args.rate,
+            arm_only=not unlock_all,
+            progress=_derivation_progress(args, stack),
+        )
     if getattr(args, "gains", None):
         from ..studies.tuning import apply_gains
 
         chosen = apply_gains(chosen, args.gains)
     return chosen
+
+
+#: A derivation shows its progress once it has taken this long [s] (a preset or a short arm stays silent).
+DERIVATION_QUIET = 2.0
+
+
+def _derivation_progress(args: argparse.Namespace, stack: contextlib.ExitStack) -> Callable[[float], None]:
+    """A progress callback for :func:`~nasmc.studies.scenarios.scenario` that opens a phase after a while.
+
+    The phase ("derive scenario", in %) is entered into ``stack`` at the first call after
+    :data:`DERIVATION_QUIET` seconds, so that it ends (with its "done in" line) when the stack closes.
+    """
+    start = time.monotonic()
+    phases: list[Any] = []
+
+    def report(fraction: float) -> None:
+        if not phases and time.monotonic() - start >= DERIVATION_QUIET:
+            phase = progress_for(args).phase("derive scenario", total=100.0, unit="%", started=start)
+            phases.append(stack.enter_context(phase))
+        if phases:
+            phases[0].update(100.0 * fraction)
+
+    return report
 
 
 def parse_locks(values: list[str]) -> dict[str, float | None]:

@@ -153,18 +153,22 @@ class Progress:
         return self.mode is not None
 
     @contextlib.contextmanager
-    def phase(self, name: str, total: float = 1.0, unit: str = "") -> Iterator[Phase]:
+    def phase(self, name: str, total: float = 1.0, unit: str = "", started: float | None = None) -> Iterator[Phase]:
         """A phase of the work; update the :class:`Phase` it yields as it goes.
 
         Args:
             name: What the phase does.
             total: The amount of work (e.g. simulated seconds, figures).
             unit: The unit of ``total``.
+            started: When the work began (``time.monotonic()``), for a phase shown only once it
+                turned out slow; default now.
 
         Yields:
             The phase; it is complete when the block ends without an exception.
         """
         phase = Phase(self, name, total, unit)
+        if started is not None:
+            phase._start = phase._last_line = float(started)
         finished = False
         try:
             yield phase

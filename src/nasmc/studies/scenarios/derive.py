@@ -96,9 +96,12 @@ def derive_scenario(
     Returns:
         The scenario; ``scenario.design`` holds the design's figures.
     """
+    report = progress or (lambda fraction: None)
     model, arm_note = arm_model(robot) if arm_only else (robot, None)
     duration = DEFAULT_DURATION if duration is None else positive_number("duration", duration)
+    report(0.02)
     reference = derived_reference(model, centre=decoupled_centre(model)) if reference is None else reference
+    report(0.05)
     span = max(duration, REFERENCE_PERIOD)
     payload, payload_note = _payload(model, reference, span, payload_mass, payload_offset, payload_joint)
     vibration = loads.vibration_std(model, reference, span)
@@ -107,7 +110,6 @@ def derive_scenario(
     torque, acceleration, peak = loads.torque_mismatch(
         model, reference, times, plants, loads.VIBRATION_SIGMAS * vibration
     )
-    report = progress or (lambda fraction: None)
     report(0.1)
     search = lambda fraction: report(0.1 + 0.6 * fraction)  # noqa: E731
     design = _design(model, reference, control_rate, (torque, acceleration), peak, span, search)
