@@ -99,7 +99,6 @@ def derive_scenario(
     report = progress or (lambda fraction: None)
     model, arm_note = arm_model(robot) if arm_only else (robot, None)
     duration = DEFAULT_DURATION if duration is None else positive_number("duration", duration)
-    report(0.02)
     reference = derived_reference(model, centre=decoupled_centre(model)) if reference is None else reference
     report(0.05)
     span = max(duration, REFERENCE_PERIOD)
@@ -111,9 +110,7 @@ def derive_scenario(
         model, reference, times, plants, loads.VIBRATION_SIGMAS * vibration
     )
     report(0.1)
-    search = lambda fraction: report(0.1 + 0.6 * fraction)  # noqa: E731
-    design = _design(model, reference, control_rate, (torque, acceleration), peak, span, search)
-    report(0.7)
+    design = _design(model, reference, control_rate, (torque, acceleration), peak, span, lambda f: report(0.1 + f / 2))
     notes = (
         *((arm_note,) if arm_note else ()),
         payload_note,
