@@ -74,9 +74,15 @@ def coupling(robot: Robot, positions: npt.ArrayLike, inertia: npt.ArrayLike | No
     """
     points = np.atleast_2d(np.asarray(positions, dtype=float))
     scale = np.diag(robot.mass_matrix(points.mean(axis=0))) if inertia is None else np.asarray(inertia, dtype=float)
-    return max(
-        float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(robot.mass_matrix(q), np.diag(scale)))))) for q in points
-    )
+    return max(_fastest_mode(robot.mass_matrix(q), scale) for q in points)
+
+
+def _fastest_mode(mass: NDArray[np.float64], scale: NDArray[np.float64]) -> float:
+    """The largest eigenvalue of M⁻¹ diag(d): of the symmetric d^½ M⁻¹ d^½ (the same spectrum) for d > 0."""
+    if np.all(scale > 0):
+        root = np.sqrt(scale)
+        return float(np.linalg.eigvalsh(root[:, None] * np.linalg.inv(mass) * root[None, :])[-1])
+    return float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(mass, np.diag(scale))))))
 
 
 def decoupled_centre(robot: Robot, candidates: int = 32, seed: int = 0) -> NDArray[np.float64]:
