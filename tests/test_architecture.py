@@ -31,6 +31,7 @@ LAYERS = {
     "simulation": 5,
     "studies": 6,
     "cli": 7,
+    "_benchmarks": 6,  # the installed copy of benchmarks/numpy_port.py, the reference nasmc bench times
 }
 FACADE = 8  # nasmc/__init__.py and nasmc/__main__.py re-export everything
 
