@@ -466,16 +466,15 @@ def regressor_sums(
     unit = np.eye(6)
     basis = np.stack([pin.bodyRegressor(pin.Motion.Zero(), pin.Motion(unit[m])) for m in range(6)], axis=2)
     down = pin.Motion(-model.gravity.linear, np.zeros(3))
-    energy, jitter = np.zeros(10 * (model.njoints - 1)), np.zeros(10 * (model.njoints - 1))
-    for joint in range(1, model.njoints):
-        jacobian = pin.getJointJacobian(model, data, joint, pin.LOCAL)  # (6, n)
-        weighted = (jacobian * weights) @ jacobian.T
-        body = pin.bodyRegressor(data.v[joint], data.a[joint] + data.oMi[joint].actInv(down))  # (6, 10)
-        block = slice(10 * (joint - 1), 10 * joint)
-        energy[block] = np.einsum("fp,fg,gp->p", body, weighted, body)
-        if np.any(noise):
-            shaken = (jacobian * noise**2) @ jacobian.T
-            jitter[block] = np.einsum("fpa,ab,gpb,fg->p", basis, shaken, basis, weighted)
+    joints = range(1, model.njoints)
+    jacobians = np.stack([pin.getJointJacobian(model, data, joint, pin.LOCAL) for joint in joints])  # (B, 6, n)
+    bodies = np.stack([pin.bodyRegressor(data.v[j], data.a[j] + data.oMi[j].actInv(down)) for j in joints])
+    weighted = np.einsum("bfi,i,bgi->bfg", jacobians, weights, jacobians)  # J_b W J_bᵀ, (B, 6, 6)
+    energy = np.einsum("bfp,bfg,bgp->bp", bodies, weighted, bodies, optimize=True).reshape(-1)
+    if not np.any(noise):
+        return energy, np.zeros_like(energy)
+    shaken = np.einsum("bai,i,bci->bac", jacobians, noise**2, jacobians)  # J_b A² J_bᵀ
+    jitter = np.einsum("fpa,bac,gpc,bfg->bp", basis, shaken, basis, weighted, optimize=True).reshape(-1)
     return energy, jitter
 
 
