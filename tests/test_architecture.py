@@ -101,6 +101,9 @@ def _exists(module: str) -> bool:
 
 MODULES = sorted(SOURCE.rglob("*.py"))
 
+#: The map of the layers, in the repository beside the tests (the package may be installed elsewhere).
+ARCHITECTURE_DOC = Path(__file__).resolve().parents[1] / "docs" / "architecture.md"
+
 
 @pytest.mark.parametrize("path", MODULES, ids=lambda path: module_name(path))
 def test_imports_run_downward(path: Path) -> None:
@@ -163,7 +166,7 @@ def test_the_reader_finds_upward_and_ignores_lazy_imports() -> None:
 
 def _documented_modules() -> set[str]:
     """Module paths (relative to the package) that docs/architecture.md lists, by layer section."""
-    text = (SOURCE.parents[1] / "docs" / "architecture.md").read_text()
+    text = ARCHITECTURE_DOC.read_text()
     modules = text.split("## Modules", 1)[1].split("\n## ", 1)[0]
     found: set[str] = set()
     package = ""
@@ -177,13 +180,13 @@ def _documented_modules() -> set[str]:
 
 
 def test_architecture_doc_lists_every_module() -> None:
-    if not (SOURCE.parents[1] / "docs" / "architecture.md").exists():
-        pytest.skip("docs/ is not beside the installed package")
     documented = _documented_modules()
     missing = [
         str(path.relative_to(SOURCE))
         for path in MODULES
-        if path.name not in ("__init__.py", "__main__.py") and str(path.relative_to(SOURCE)) not in documented
+        if path.name not in ("__init__.py", "__main__.py")
+        and path.parent.name != "_benchmarks"  # the installed copy of benchmarks/numpy_port.py
+        and str(path.relative_to(SOURCE)) not in documented
     ]
     stale = sorted(name for name in documented if not (SOURCE / name).exists())
     assert not missing, f"docs/architecture.md does not list: {missing}"
