@@ -10,11 +10,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from ..common.output import check_folder_target, output_folder
 from ..common.progress import Progress
+from ..control.base import Controller
 from ..errors import ParameterError
 from ..results.result import Result
+from ..signals.sensing import Sensor
 from ..simulation.simulator import simulate
 from .scenarios import Scenario
 
@@ -34,7 +37,37 @@ def run_controller(scenario: Scenario, name: str, progress: Callable[[float], No
         UnknownNameError: The scenario has no gains for that controller.
         SimulationError: The run diverged.
     """
-    controller = scenario.controller(name)
+    meta = {
+        "scenario": scenario.name,
+        "mass_factor": scenario.mass_factor,
+        "payload": None if scenario.payload is None else vars(scenario.payload),
+    }
+    return simulate_scenario(scenario, scenario.controller(name), progress=progress, meta=meta)
+
+
+def simulate_scenario(
+    scenario: Scenario,
+    controller: Controller,
+    *,
+    sensor: Sensor | None = None,
+    progress: Callable[[float], None] | None = None,
+    meta: dict[str, Any] | None = None,
+) -> Result:
+    """Simulate a controller on a scenario's plant, reference, disturbance, torque limit and payload.
+
+    Args:
+        scenario: The scenario.
+        controller: The control law (built on ``scenario.model`` or another model of its joints).
+        sensor: Measurement faults, or None for a perfect measurement.
+        progress: Progress callback, as for :func:`nasmc.simulate`.
+        meta: Extra metadata for the result.
+
+    Returns:
+        The result.
+
+    Raises:
+        SimulationError: The run diverged.
+    """
     return simulate(
         scenario.plant,
         controller,
@@ -44,12 +77,9 @@ def run_controller(scenario: Scenario, name: str, progress: Callable[[float], No
         scenario.disturbance,
         torque_limit=scenario.torque_limit,
         plant_changes=scenario.plant_changes,
+        sensor=sensor,
         progress=progress,
-        meta={
-            "scenario": scenario.name,
-            "mass_factor": scenario.mass_factor,
-            "payload": None if scenario.payload is None else vars(scenario.payload),
-        },
+        meta=meta,
     )
 
 

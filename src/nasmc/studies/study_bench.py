@@ -18,6 +18,7 @@ from collections.abc import Callable
 from typing import Any
 
 from .cluster import connect
+from .single_run import simulate_scenario
 from .study import study
 from .study_definition import parse_study
 from .study_worker import base_scenario, run_one, run_scenario
@@ -41,7 +42,6 @@ def _bare_seconds(definition: dict[str, Any]) -> float:
     measured and Dask is not involved: what a user's own loop of ``simulate`` calls would cost.
     """
     from ..control import CONTROLLERS
-    from ..simulation.simulator import simulate
 
     chosen = parse_study(definition)
     base = base_scenario(chosen)
@@ -52,17 +52,7 @@ def _bare_seconds(definition: dict[str, Any]) -> float:
         scenario, gains, sensor = run_scenario(base, chosen, run)
         controller = CONTROLLERS[run.controller](scenario.model, **gains)
         start = time.perf_counter()
-        simulate(
-            scenario.plant,
-            controller,
-            scenario.reference,
-            scenario.duration,
-            scenario.control_rate,
-            scenario.disturbance,
-            torque_limit=scenario.torque_limit,
-            plant_changes=scenario.plant_changes,
-            sensor=sensor,
-        )
+        simulate_scenario(scenario, controller, sensor=sensor)
         total += time.perf_counter() - start
     return total / len(runs)
 

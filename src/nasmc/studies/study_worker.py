@@ -26,10 +26,10 @@ from ..errors import NasmcError, SimulationError, StudyError
 from ..signals.disturbances import Disturbance, GaussianVibration, Sum
 from ..signals.sensing import Sensor
 from ..signals.uncertainty import scaled_inertia
-from ..simulation.simulator import simulate
 from .compare import measure
 from .scenarios import Payload, Scenario
 from .scenarios.loads import tool_placement
+from .single_run import simulate_scenario
 from .study_definition import RunSpec, Study, parse_study
 
 #: Base scenarios built in this process, by :func:`base_key` (one per robot and scenario options).
@@ -165,18 +165,8 @@ def run_one(study: Study, run: RunSpec, keep_runs: str | None = None) -> dict[st
         controller = CONTROLLERS[run.controller](base.model, **gains)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # a study reports in its table, not in a stream of warnings
-            result = simulate(
-                scenario.plant,
-                controller,
-                scenario.reference,
-                scenario.duration,
-                scenario.control_rate,
-                scenario.disturbance,
-                torque_limit=scenario.torque_limit,
-                plant_changes=scenario.plant_changes,
-                sensor=sensor,
-                meta={"scenario": scenario.name, "study_run": run.index},
-            )
+            meta = {"scenario": scenario.name, "study_run": run.index}
+            result = simulate_scenario(scenario, controller, sensor=sensor, meta=meta)
     except SimulationError as error:
         row.update(_failed(joints, "diverged", error.time, error.joint, _cause(error), time.perf_counter() - start))
         return row
