@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import nasmc
+from conftest import chain_urdf
 from nasmc.control.base import Controller
 from nasmc.model import size
 from nasmc.signals.disturbances import Disturbance
@@ -334,32 +335,15 @@ def test_a_non_finite_torque_of_a_law_is_named_as_the_controllers() -> None:
 
 
 # ---------------------------------------------------------------------------- size
-def _chain(n: int, path: Path) -> Path:
-    links, joints = ['<link name="base"/>'], []
-    for i in range(n):
-        links.append(
-            f'<link name="l{i}"><inertial><origin xyz="0 0 0.05"/><mass value="0.5"/>'
-            '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.0005"/></inertial></link>'
-        )
-        parent = "base" if i == 0 else f"l{i - 1}"
-        joints.append(
-            f'<joint name="j{i}" type="revolute"><parent link="{parent}"/><child link="l{i}"/>'
-            f'<origin xyz="0 0 0.1"/><axis xyz="{"0 0 1" if i % 2 == 0 else "0 1 0"}"/>'
-            '<limit lower="-3" upper="3" effort="50" velocity="5"/></joint>'
-        )
-    path.write_text(f'<robot name="chain{n}">{"".join(links + joints)}</robot>')
-    return path
-
-
 def test_an_arm_too_large_for_the_memory_is_refused_up_front(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.setattr(size, "available_bytes", lambda: 1e9)  # a machine with 1 GB free
     with pytest.raises(nasmc.ModelError, match=r"an arm of 300 joints needs about .* GB .* more than the 1 GB"):
-        nasmc.Robot.from_urdf(_chain(300, tmp_path / "chain.urdf"))
+        nasmc.Robot.from_urdf(chain_urdf(300, tmp_path / "chain.urdf"))
 
 
 def test_a_2000_link_chain_is_refused_in_seconds(tmp_path: Path) -> None:
     with pytest.raises(nasmc.ModelError, match="2000 joints"):
-        nasmc.Robot.from_urdf(_chain(2000, tmp_path / "chain.urdf"))
+        nasmc.Robot.from_urdf(chain_urdf(2000, tmp_path / "chain.urdf"))
 
 
 def test_the_estimate_grows_faster_than_the_square() -> None:
@@ -368,13 +352,13 @@ def test_the_estimate_grows_faster_than_the_square() -> None:
 
 
 def test_a_small_chain_still_loads(tmp_path: Path) -> None:
-    assert nasmc.Robot.from_urdf(_chain(12, tmp_path / "chain.urdf")).ndof == 12
+    assert nasmc.Robot.from_urdf(chain_urdf(12, tmp_path / "chain.urdf")).ndof == 12
 
 
 def test_the_command_line_says_the_size_in_one_line(tmp_path: Path, capsys) -> None:
     from adversarial import assert_refused, in_process
 
-    status, _, stderr = in_process(capsys, "check-skew", str(_chain(2000, tmp_path / "chain.urdf")))
+    status, _, stderr = in_process(capsys, "check-skew", str(chain_urdf(2000, tmp_path / "chain.urdf")))
     assert_refused(status, stderr, "2000 joints", "GB", "memory available")
 
 

@@ -14,27 +14,10 @@ import numpy as np
 import pytest
 
 import nasmc
+from conftest import chain_urdf
 from nasmc.control import sampled
 from nasmc.studies.scenarios import REFERENCE_PERIOD, scenario
 from nasmc.studies.scenarios import design as design_module
-
-
-def chain_urdf(n: int, path: Path) -> Path:
-    """A serial chain of n small revolute links, axes alternating z and y, with effort and speed limits."""
-    links, joints = ['<link name="base"/>'], []
-    for i in range(n):
-        links.append(
-            f'<link name="l{i}"><inertial><origin xyz="0 0 0.05"/><mass value="0.5"/>'
-            '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.0005"/></inertial></link>'
-        )
-        parent = "base" if i == 0 else f"l{i - 1}"
-        joints.append(
-            f'<joint name="j{i}" type="revolute"><parent link="{parent}"/><child link="l{i}"/>'
-            f'<origin xyz="0 0 0.1"/><axis xyz="{"0 0 1" if i % 2 == 0 else "0 1 0"}"/>'
-            '<limit lower="-3" upper="3" effort="50" velocity="5"/></joint>'
-        )
-    path.write_text(f'<robot name="chain{n}">{"".join(links + joints)}</robot>')
-    return path
 
 
 @pytest.fixture(scope="module")
