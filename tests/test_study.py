@@ -306,3 +306,16 @@ def test_a_payload_factor_without_a_scenario_payload_hangs_at_the_tool() -> None
     added = loaded.parameters - scenario.plant.parameters
     body = loaded.body_names.index(joint)
     assert np.isclose(added[10 * body], 0.5) and np.allclose(np.delete(added, range(10 * body, 10 * body + 10)), 0)
+
+
+@pytest.mark.parametrize(("runs", "workers"), [(1, 1), (24, 1), (24, 2), (1000, 2), (7, 16)])
+def test_automatic_batches_cover_every_run_once_and_shrink_to_single_runs(runs: int, workers: int) -> None:
+    from nasmc.studies.study import MAX_BATCH, _batches
+
+    batches = _batches(list(range(runs)), None, workers)
+    assert [run for batch in batches for run in batch] == list(range(runs))  # in order, none twice
+    sizes = [len(batch) for batch in batches]
+    assert all(1 <= size <= MAX_BATCH for size in sizes)
+    assert sizes == sorted(sizes, reverse=True)  # big batches first, small ones at the end
+    assert sizes[-1] == 1  # the last is one run: no worker waits long for another's big batch
+    assert all(len(batch) == 5 for batch in _batches(list(range(20)), 5, workers))  # a size given is kept

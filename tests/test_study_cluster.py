@@ -141,18 +141,23 @@ def test_a_worker_without_nasmc_is_a_clear_error(tmp_path: Path) -> None:
 
 
 def test_bench_reports_study_throughput() -> None:
-    """nasmc bench calls study_throughput and prints its three lines (timings belong in benchmarks, not tests)."""
+    """nasmc bench calls study_throughput; its ratios are medians of each round's own (timings belong in benchmarks)."""
     from nasmc.studies import bench, study_bench
 
     assert "study_bench.study_throughput(" in Path(bench.__file__).read_text()
-    report = {
-        "runs": 16,
-        "duration_s": 2.0,
-        "runs_per_second": {"1": 10.0, "2": 19.0},
-        "scaling_2_over_1": 1.9,
-        "run_in_study_s": 0.1,
-        "bare_run_s": 0.095,
-    }
-    report["study_overhead"] = report["run_in_study_s"] / report["bare_run_s"] - 1
+    drift = (1.0, 1.3, 0.8)  # the machine's speed in each round: a same-round ratio does not see it
+    rounds = [
+        {"bare_2": 0.055 * k, "bare": 0.1 * k, "row": 0.104 * k, "1": 0.1092 * k, "row_1": 0.104 * k, "2": 0.06 * k}
+        for k in drift
+    ]
+    report = study_bench._summary(rounds, runs=24, duration=2.0)
+    assert report["scaling_2_over_1"] == pytest.approx(0.1092 / 0.06)
+    assert report["bare_scaling_2_over_1"] == pytest.approx(0.1 / 0.055)
+    assert report["scaling_of_bare"] == pytest.approx((0.1092 / 0.06) / (0.1 / 0.055))
+    assert report["row_overhead"] == pytest.approx(0.04)
+    assert report["dispatch_overhead"] == pytest.approx(0.05)
+    assert report["study_overhead"] == pytest.approx(1.04 * 1.05 - 1.0)
+    assert report["direct_overhead"] == pytest.approx(0.092)
+    assert report["runs_per_second"]["1"] == pytest.approx(1.0 / 0.1092)  # the median round, k = 1
     lines = study_bench.format_throughput(report)
-    assert "10.00" in lines[0] and "1.90×" in lines[1] and "1.053" in lines[2]
+    assert "1.82×" in lines[1] and "1.092" in lines[3] and "row 1.040 × dispatch 1.050" in lines[3]

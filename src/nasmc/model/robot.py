@@ -7,7 +7,7 @@ module only turns them into the paper's notation (Eq. 1 and Eq. 11) and guards t
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -188,8 +188,7 @@ class Robot:
                 a pseudo-inertia matrix that is not positive semi-definite).
         """
         theta = self._check_array("theta", theta, (self.parameter_count,))
-        for body in range(self.body_count):
-            _check_physical(theta[10 * body : 10 * body + 10], self.body_names[body])
+        _check_physical(theta.reshape(self.body_count, 10), self.body_names)
         model = pin.Model(self._model)
         for body in range(self.body_count):
             model.inertias[body + 1] = pin.Inertia.FromDynamicParameters(theta[10 * body : 10 * body + 10])
@@ -516,23 +515,24 @@ def _check_model(model: pin.Model, name: str) -> None:
             )
 
 
-def _check_physical(theta: NDArray[np.float64], body: str) -> None:
-    """Refuse parameters of one body that no rigid body can have."""
-    mass = theta[0]
-    if mass < 0:
-        raise ParameterError(f"mass of {body}", float(mass), "a mass must be >= 0")
-    first_moment = theta[1:4]
-    ixx, ixy, iyy, ixz, iyz, izz = theta[4:10]
-    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-    pseudo = np.zeros((4, 4))
-    pseudo[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
-    pseudo[:3, 3] = pseudo[3, :3] = first_moment
-    pseudo[3, 3] = mass
-    scale = max(float(np.abs(pseudo).max()), 1e-12)
-    if np.linalg.eigvalsh(pseudo).min() < -1e-9 * scale:
+def _check_physical(bodies: NDArray[np.float64], names: Sequence[str]) -> None:
+    """Refuse parameters that no rigid body can have; ``bodies`` holds one body's ten per row."""
+    for mass, name in zip(bodies[:, 0], names, strict=True):
+        if mass < 0:
+            raise ParameterError(f"mass of {name}", float(mass), "a mass must be >= 0")
+    ixx, ixy, iyy, ixz, iyz, izz = bodies[:, 4:10].T
+    inertia = np.stack([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]).transpose(2, 0, 1)
+    pseudo = np.zeros((bodies.shape[0], 4, 4))
+    pseudo[:, :3, :3] = 0.5 * np.trace(inertia, axis1=1, axis2=2)[:, None, None] * np.eye(3) - inertia
+    pseudo[:, :3, 3] = pseudo[:, 3, :3] = bodies[:, 1:4]
+    pseudo[:, 3, 3] = bodies[:, 0]
+    scale = np.maximum(np.abs(pseudo).max(axis=(1, 2)), 1e-12)
+    wrong = np.flatnonzero(np.linalg.eigvalsh(pseudo).min(axis=1) < -1e-9 * scale)
+    if wrong.size:
+        body = int(wrong[0])
         raise ParameterError(
-            f"inertial parameters of {body}",
-            [float(x) for x in theta],
+            f"inertial parameters of {names[body]}",
+            [float(x) for x in bodies[body]],
             "not physically consistent (the pseudo-inertia matrix is not positive semi-definite); "
             "check the inertia tensor and the centre of mass",
         )

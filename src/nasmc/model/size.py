@@ -17,6 +17,10 @@ from ..errors import ModelError
 
 #: Copies of Pinocchio's data one robot's study holds at once (robot, plant, controller, core).
 COPIES = 4
+#: Models needing less than this [bytes] are never refused (:data:`COPIES` of a 7-joint arm's
+#: data take 0.4 MB, of a 20-joint one 3.6 MB): no machine that runs Python lacks it, and a study
+#: builds two plants per run, each of which would otherwise read /proc/meminfo.
+ALWAYS_FITS = 4e6
 
 
 def data_bytes(nv: int) -> float:
@@ -47,12 +51,15 @@ def check_model_size(nv: int, name: object) -> None:
         name: The robot or file, for the message.
 
     Raises:
-        ModelError: ``COPIES`` × :func:`data_bytes` exceeds the memory available.
+        ModelError: ``COPIES`` × :func:`data_bytes` exceeds the memory available (checked only
+            above :data:`ALWAYS_FITS`).
     """
+    needed = COPIES * data_bytes(nv)
+    if needed < ALWAYS_FITS:
+        return
     available = available_bytes()
     if available is None:
         return
-    needed = COPIES * data_bytes(nv)
     if needed > available:
         raise ModelError(
             f"{name}: an arm of {nv} joints needs about {needed / 1e9:.3g} GB for Pinocchio's data "

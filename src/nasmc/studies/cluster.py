@@ -33,6 +33,17 @@ CONNECT_TIMEOUT = 5.0
 WORKER_TIMEOUT = 30.0
 #: Seconds between progress lines when stderr is not a terminal.
 LINE_INTERVAL = 5.0
+#: Dask settings of the LocalCluster nasmc starts. Its workers run one CPU-bound task at a time
+#: with no dashboard to show profiles or monitors; Dask's defaults (a stack sample of every thread
+#: 100 times a second, the GIL sampled every 1 ms, memory polled every 100 ms) cost an idle
+#: 2-worker cluster 17 % of a core on the 2-core Xeon, taken from the runs once both cores are
+#: busy; with these, 4 %. A cluster of the user's own (``--scheduler``) keeps its settings.
+LOCAL_CLUSTER_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.gil.enabled": False,
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
 
 def _probe() -> str:  # pragma: no cover - replaced below by a by-value copy
@@ -145,10 +156,21 @@ def connect(workers: int | None = None, scheduler: str | None = None) -> Iterato
     if workers == 0 and address is None:
         yield Runner(None, "serial", 1)
         return
+    if address is None:
+        with _local_runner(workers or os.cpu_count() or 1) as runner:
+            yield runner
+        return
+    with _remote_runner(address, workers) as runner:
+        yield runner
+
+
+@contextlib.contextmanager
+def _local_runner(count: int) -> Iterator[Runner]:
+    """A LocalCluster of ``count`` single-threaded worker processes on 127.0.0.1, closed afterwards."""
+    import dask
     from distributed import Client, LocalCluster
 
-    if address is None:
-        count = workers or os.cpu_count() or 1
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):  # the worker processes inherit it when they start
         try:
             cluster = LocalCluster(
                 n_workers=count,
@@ -157,7 +179,7 @@ def connect(workers: int | None = None, scheduler: str | None = None) -> Iterato
                 host="127.0.0.1",
                 dashboard_address="127.0.0.1:0",  # Dask's HTTP endpoint on a free loopback port
                 scheduler_kwargs={"dashboard": False},  # no dashboard
-                silence_logs=logging.ERROR,
+                silence_logs=logging.CRITICAL,  # a heartbeat lost while closing is no news
             )
         except RuntimeError as error:  # e.g. "Nanny failed to start" when a script has no main guard
             raise ClusterError(
@@ -169,7 +191,13 @@ def connect(workers: int | None = None, scheduler: str | None = None) -> Iterato
             runner = Runner(client, "local", count)
             runner.check_workers()
             yield runner
-        return
+
+
+@contextlib.contextmanager
+def _remote_runner(address: str, workers: int | None) -> Iterator[Runner]:
+    """A client of the scheduler at ``address``, once ``workers`` (default 1) of its workers have joined."""
+    from distributed import Client
+
     try:
         client = Client(address, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as error:

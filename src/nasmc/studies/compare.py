@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from ..common.progress import Progress
 from ..errors import CallbackError, SimulationError, UnknownNameError
+from ..results.metrics import by_joint
 from ..results.result import Result
 from .comparison_table import METRIC_COLUMNS, format_metrics, format_table, plot_comparison
 from .scenarios import Scenario
@@ -280,7 +281,7 @@ def measure(result: Result, scenario: Scenario, name: str | None = None) -> Comp
     """
     metrics = result.metrics(oscillation=False)  # the row shows Table 2's indices, not Table 4's
     effort = scenario.model.limits.effort
-    peak = np.abs(result.tau).max(axis=0) / effort
+    peak = np.abs(by_joint(result.tau)).max(axis=1) / effort
     peak = np.where(np.isfinite(effort), peak, np.nan)
     saturation = result.meta.get("saturation")
     saturated = (
@@ -311,7 +312,7 @@ def torque_variation(result: Result) -> NDArray[np.float64]:
     The duration is that of the run, N / control_rate.
     """
     duration = result.steps / result.control_rate
-    return np.abs(np.diff(result.tau, axis=0)).sum(axis=0) / duration
+    return np.abs(np.diff(by_joint(result.tau), axis=1)).sum(axis=1) / duration
 
 
 def parameter_error(result: Result, scenario: Scenario) -> tuple[float, float] | None:

@@ -42,9 +42,11 @@ if TYPE_CHECKING:
 
 __all__ = ["Study", "StudyResult", "load_study", "parse_study", "run_study", "study"]
 
-#: Batches per worker when the batch size is chosen automatically (load balance vs overhead).
-BATCHES_PER_WORKER = 4
-#: Largest automatic batch.
+#: An automatic batch holds at most this share of one worker's part of the runs still to go:
+#: batches shrink towards the end, so that the last ones are single runs and no worker idles
+#: long while another finishes a big one ("guided self-scheduling").
+GUIDED_SHARE = 0.25
+#: Largest automatic batch (rows reach the disk, and the progress bar moves, once per batch).
 MAX_BATCH = 32
 
 
@@ -213,9 +215,17 @@ def _plain_run(run: RunSpec) -> dict[str, Any]:
 
 
 def _batches(runs: list[RunSpec], size: int | None, workers: int) -> list[list[RunSpec]]:
-    """Consecutive runs in batches: ``size`` each, or about BATCHES_PER_WORKER per worker."""
-    if not runs:
-        return []
-    if size is None:
-        size = max(1, min(MAX_BATCH, math.ceil(len(runs) / (BATCHES_PER_WORKER * max(1, workers)))))
-    return [runs[i : i + size] for i in range(0, len(runs), size)]
+    """Consecutive runs in batches: ``size`` each, or shrinking ones (see :data:`GUIDED_SHARE`).
+
+    With 2 workers, 24 runs go out as batches of 3, 3, 3, 2, 2, 2, 2 and seven single runs;
+    1000 runs as 32-run batches until about 250 are left.
+    """
+    if size is not None:
+        return [runs[i : i + size] for i in range(0, len(runs), size)]
+    batches, start = [], 0
+    while start < len(runs):
+        left = len(runs) - start
+        size = max(1, min(MAX_BATCH, math.ceil(GUIDED_SHARE * left / max(1, workers))))
+        batches.append(runs[start : start + size])
+        start += size
+    return batches

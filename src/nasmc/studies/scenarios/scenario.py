@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
@@ -91,14 +92,21 @@ class Scenario:
     @property
     def plant_changes(self) -> list[tuple[float, Robot]]:
         """(time [s], robot) pairs for :func:`nasmc.simulate`: the payload on, then off."""
-        if self.payload is None:
+        loaded = self._loaded_plant
+        if self.payload is None or loaded is None:
             return []
-        payload = self.payload
-        loaded = with_payload(self.plant, payload.mass, payload.offset, joint=payload.joint)
-        changes = [(payload.start, loaded)]
-        if payload.end < self.duration:
-            changes.append((payload.end, self.plant))
+        changes = [(self.payload.start, loaded)]
+        if self.payload.end < self.duration:
+            changes.append((self.payload.end, self.plant))
         return changes
+
+    @functools.cached_property
+    def _loaded_plant(self) -> Robot | None:
+        """The plant carrying the payload, built once (a study's run and its row both need it)."""
+        payload = self.payload
+        if payload is None:
+            return None
+        return with_payload(self.plant, payload.mass, payload.offset, joint=payload.joint)
 
     @property
     def final_plant(self) -> Robot:
