@@ -243,18 +243,22 @@ def test_sweep_command_writes_the_table(tmp_path, capsys) -> None:
 
 def test_progress_lines_say_done_total_failures_and_time_left() -> None:
     import io
+    import re
 
-    from nasmc.studies.cluster import Progress
+    from nasmc.common.progress import Progress
 
     stream = io.StringIO()
-    progress = Progress(10, done=2, label="study x", mode="lines", stream=stream)
-    progress.update(3, 1)
-    progress.update(5, 0)
+    progress = Progress("study x", mode="lines", stream=stream, interval=0.0)
+    with progress.phase("runs", 10, "runs", done=2, failures="failed") as phase:
+        phase.advance(3, 1)
+        phase.advance(4, 0)
     lines = stream.getvalue().splitlines()
-    assert lines[0].startswith("study x: 5/10 runs, 1 failed, ~") and lines[0].endswith("s left")
-    assert lines[-1].startswith("study x: 10/10 runs, 1 failed")
+    assert re.fullmatch(r"study x: runs 50 % \(5/10 runs, 1 failed\), \d+ s elapsed, ~\d+ s left", lines[0])
+    assert lines[1].startswith("study x: runs 90 % (9/10 runs, 1 failed)")
+    assert re.fullmatch(r"study x: runs done in \d+\.\d s, 1 failed", lines[-1])
     quiet = io.StringIO()
-    Progress(10, mode=None, stream=quiet).update(10, 0)
+    with Progress(mode=None, stream=quiet).phase("runs", 10, failures="failed") as phase:
+        phase.advance(10, 3)
     assert quiet.getvalue() == ""
 
 

@@ -29,6 +29,8 @@ from typing import Any, TextIO
 
 #: Seconds between progress lines when the stream is not a terminal.
 LINE_INTERVAL = 5.0
+#: A tqdm bar: the phase, percent, bar, done/total in its unit, failures if counted, time left.
+BAR_FORMAT = "{desc} {percentage:3.0f}%|{bar}| {n:.4g}/{total:.4g} {unit}{postfix} [{elapsed}<{remaining}]"
 #: Modes of :class:`Progress`.
 MODES = ("auto", "bar", "lines", None)
 
@@ -45,10 +47,13 @@ class Phase:
         done: The amount done so far.
     """
 
-    def __init__(self, owner: Progress, name: str, total: float, unit: str) -> None:
-        self.name, self.total, self.unit, self.done = name, float(total), unit, 0.0
+    def __init__(
+        self, owner: Progress, name: str, total: float, unit: str, done: float = 0.0, failures: str | None = None
+    ) -> None:
+        self.name, self.total, self.unit, self.done = name, float(total), unit, float(done)
+        self.failed, self._failures = 0, failures
         self._owner = owner
-        self._start = time.monotonic()
+        self._start, self._start_done = time.monotonic(), self.done
         self._last_line = self._start
         self._bar: Any = None
         if owner.mode == "bar":
@@ -56,6 +61,7 @@ class Phase:
 
             self._bar = tqdm(
                 total=self.total,
+                initial=self.done,
                 desc=f"{owner.label}: {name}",
                 unit=unit,
                 file=owner.stream,
@@ -63,8 +69,10 @@ class Phase:
                 ncols=None if _has_width(owner.stream) else 100,  # a terminal of unknown size
                 nrows=None if _has_width(owner.stream) else 24,  # (tqdm would hide every bar there)
                 leave=True,
-                bar_format="{desc} {percentage:3.0f}%|{bar}| {n:.4g}/{total:.4g} {unit} [{elapsed}<{remaining}]",
+                bar_format=BAR_FORMAT,
             )
+            if failures:
+                self._bar.set_postfix_str(f"0 {failures}", refresh=False)
 
     def update(self, done: float) -> None:
         """Set the amount done (in ``unit``, clipped to 0 … total)."""
@@ -83,8 +91,11 @@ class Phase:
         """Set the completed fraction (0 … 1), as :func:`nasmc.simulate` reports it."""
         self.update(fraction * self.total)
 
-    def advance(self, amount: float = 1.0) -> None:
-        """Count ``amount`` more units done."""
+    def advance(self, amount: float = 1.0, failed: int = 0) -> None:
+        """Count ``amount`` more units done, ``failed`` of them failures (shown if the phase counts them)."""
+        self.failed += failed
+        if failed and self._bar is not None and self._failures:
+            self._bar.set_postfix_str(f"{self.failed} {self._failures}", refresh=False)
         self.update(self.done + amount)
 
     def elapsed(self) -> float:
@@ -95,12 +106,14 @@ class Phase:
         """One line: the phase, how far it is, and the time left (estimated from the rate so far)."""
         elapsed = self.elapsed()
         percent = 100.0 * self.done / self.total if self.total > 0 else 100.0
-        if 0 < self.done < self.total:
-            left = f", ~{elapsed * (self.total - self.done) / self.done:.0f} s left"
+        fresh = self.done - self._start_done  # a resumed phase's rate counts only this call's work
+        if fresh > 0 and self.done < self.total:
+            left = f", ~{elapsed * (self.total - self.done) / fresh:.0f} s left"
         else:
             left = ""
+        failed = f", {self.failed} {self._failures}" if self._failures else ""
         return (
-            f"{self._owner.label}: {self.name} {percent:.0f} % ({self.done:.4g}/{self.total:.4g} {self.unit}), "
+            f"{self._owner.label}: {self.name} {percent:.0f} % ({self.done:.4g}/{self.total:.4g} {self.unit}{failed}), "
             f"{elapsed:.0f} s elapsed{left}"
         )
 
@@ -111,7 +124,8 @@ class Phase:
         if self._bar is not None:
             self._bar.close()
         elif self._owner.mode == "lines" and finished:
-            self._owner.write(f"{self._owner.label}: {self.name} done in {self.elapsed():.1f} s")
+            failed = f", {self.failed} {self._failures}" if self._failures else ""
+            self._owner.write(f"{self._owner.label}: {self.name} done in {self.elapsed():.1f} s{failed}")
 
 
 class Progress:
@@ -153,7 +167,16 @@ class Progress:
         return self.mode is not None
 
     @contextlib.contextmanager
-    def phase(self, name: str, total: float = 1.0, unit: str = "", started: float | None = None) -> Iterator[Phase]:
+    def phase(
+        self,
+        name: str,
+        total: float = 1.0,
+        unit: str = "",
+        started: float | None = None,
+        *,
+        done: float = 0.0,
+        failures: str | None = None,
+    ) -> Iterator[Phase]:
         """A phase of the work; update the :class:`Phase` it yields as it goes.
 
         Args:
@@ -162,11 +185,14 @@ class Progress:
             unit: The unit of ``total``.
             started: When the work began (``time.monotonic()``), for a phase shown only once it
                 turned out slow; default now.
+            done: The amount already done before this call (a resumed study's finished runs).
+            failures: What failures are called (``"failed"``, ``"infeasible"``) to show their
+                count beside the amount done; None shows none.
 
         Yields:
             The phase; it is complete when the block ends without an exception.
         """
-        phase = Phase(self, name, total, unit)
+        phase = Phase(self, name, total, unit, done, failures)
         if started is not None:
             phase._start = phase._last_line = float(started)
         finished = False

@@ -7,9 +7,6 @@ with ``scheduler="tcp://HOST:PORT"`` (or the ``NASMC_SCHEDULER`` environment var
 an existing cluster, whose workers must have nasmc installed. Before anything runs, every worker
 is asked to import nasmc (:meth:`Runner.check_workers`), so that a worker that cannot is one clear
 error, not a failed task. Dask runs the tasks of a worker that dies again on another one.
-
-:class:`Progress` shows runs done / total, failures and the time left on stderr: a tqdm bar on
-a terminal, a line every few seconds otherwise.
 """
 
 from __future__ import annotations
@@ -17,11 +14,9 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import sys
-import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any, TextIO
+from typing import Any
 
 from ..errors import ClusterError
 
@@ -31,8 +26,6 @@ SCHEDULER_VARIABLE = "NASMC_SCHEDULER"
 CONNECT_TIMEOUT = 5.0
 #: How long to wait for a scheduler's first worker [s].
 WORKER_TIMEOUT = 30.0
-#: Seconds between progress lines when stderr is not a terminal.
-LINE_INTERVAL = 5.0
 #: Dask settings of the LocalCluster nasmc starts. Its workers run one CPU-bound task at a time
 #: with no dashboard to show profiles or monitors; Dask's defaults (a stack sample of every thread
 #: 100 times a second, the GIL sampled every 1 ms, memory polled every 100 ms) cost an idle
@@ -211,71 +204,3 @@ def _remote_runner(address: str, workers: int | None) -> Iterator[Runner]:
         runner = Runner(client, address, threads)
         runner.check_workers()
         yield runner
-
-
-class Progress:
-    """Runs done / total, failures and the time left, on stderr.
-
-    Args:
-        total: Runs in the study.
-        done: Runs already finished (a resumed study).
-        label: What is running (e.g. ``"nasmc sweep"``).
-        unit: What is counted (``"runs"``, ``"trials"``).
-        failures: What the failures are called (``"failed"``, ``"infeasible"``).
-        mode: ``"bar"`` (tqdm), ``"lines"`` (a line every few seconds), ``"auto"`` (bar on a
-            terminal, lines otherwise) or None (quiet).
-        stream: Where to write; default stderr.
-    """
-
-    def __init__(
-        self,
-        total: int,
-        done: int = 0,
-        label: str = "runs",
-        mode: str | None = "auto",
-        stream: TextIO | None = None,
-        unit: str = "runs",
-        failures: str = "failed",
-    ) -> None:
-        self.stream = stream or sys.stderr
-        if mode == "auto":
-            mode = "bar" if self.stream.isatty() else "lines"
-        self.mode = mode
-        self.total, self.done, self.failed, self.label, self.unit = total, done, 0, label, unit
-        self.failures = failures
-        self._start, self._start_done = time.monotonic(), done
-        self._last_line = 0.0
-        self._bar = None
-        if mode == "bar":
-            from tqdm import tqdm
-
-            self._bar = tqdm(
-                total=total, initial=done, desc=label, unit=unit.rstrip("s"), file=self.stream, dynamic_ncols=True
-            )
-            self._bar.set_postfix({failures: 0})
-
-    def update(self, runs: int, failed: int) -> None:
-        """Count ``runs`` more finished runs, ``failed`` of which diverged or failed."""
-        self.done += runs
-        self.failed += failed
-        if self._bar is not None:
-            self._bar.update(runs)
-            self._bar.set_postfix({self.failures: self.failed})
-        elif self.mode == "lines":
-            now = time.monotonic()
-            if now - self._last_line >= LINE_INTERVAL or self.done >= self.total:
-                self._last_line = now
-                print(self.line(), file=self.stream, flush=True)
-
-    def line(self) -> str:
-        """One line: done / total, failures and the time left."""
-        elapsed = time.monotonic() - self._start
-        fresh = self.done - self._start_done
-        left = (self.total - self.done) * elapsed / fresh if fresh else float("nan")
-        remaining = f"~{left:.0f} s left" if left == left else "time left unknown"
-        return f"{self.label}: {self.done}/{self.total} {self.unit}, {self.failed} {self.failures}, {remaining}"
-
-    def close(self) -> None:
-        """Finish the bar."""
-        if self._bar is not None:
-            self._bar.close()

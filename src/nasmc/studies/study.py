@@ -32,8 +32,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ..common.progress import Progress
 from . import study_worker
-from .cluster import Progress, Runner, connect
+from .cluster import Runner, connect
 from .storage import StudyFolder
 from .study_definition import RunSpec, Study, load_study, parse_study
 
@@ -166,25 +167,20 @@ def run_study(
         kept = str(folder.runs_folder.resolve())
     batches = _batches(todo, chosen.batch_size, runner.workers)
     rows: list[dict[str, Any]] = []
-    label = f"study {chosen.name or chosen.robot}"
-    bar = Progress(len(runs), len(runs) - len(todo), label, progress) if isinstance(progress, str) else None
+    display = Progress(f"study {chosen.name or chosen.robot}", mode=None if callable(progress) else progress)
+    with display.phase("runs", len(runs), "runs", done=len(runs) - len(todo), failures="failed") as phase:
 
-    def finished(_: int, batch_rows: list[dict[str, Any]]) -> None:
-        if folder is not None:
-            folder.write_part(batch_rows)
-        rows.extend(batch_rows)
-        failed = sum(row["status"] != "ok" for row in batch_rows)
-        if bar is not None:
-            bar.update(len(batch_rows), failed)
-        elif callable(progress):
-            progress(len(batch_rows), failed)
+        def finished(_: int, batch_rows: list[dict[str, Any]]) -> None:
+            if folder is not None:
+                folder.write_part(batch_rows)
+            rows.extend(batch_rows)
+            failed = sum(row["status"] != "ok" for row in batch_rows)
+            phase.advance(len(batch_rows), failed)
+            if callable(progress):
+                progress(len(batch_rows), failed)
 
-    try:
         plain = [[_plain_run(run) for run in batch] for batch in batches]
         runner.map_batches(study_worker.run_batch, plain, (chosen.to_dict(), kept), finished)
-    finally:
-        if bar is not None:
-            bar.close()
     files: list[Path] = []
     if folder is not None:
         table, files = folder.finish()

@@ -28,8 +28,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..common.output import atomic_write, check_writable
+from ..common.progress import Progress
 from ..errors import ParameterError, StudyError
-from .cluster import Progress, Runner, connect
+from .cluster import Runner, connect
 from .study import study
 from .study_definition import SCALABLE_GAINS, parse_study
 from .study_worker import base_scenario
@@ -183,23 +184,18 @@ def tune(
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     search = _search(seed)
     search.enqueue_trial({f"scale_{key}": 1.0 for key in keys})
-    label = f"tune {controller} on {robot}"
-    bar = Progress(trials, 0, label, progress, unit="trials", failures="infeasible") if progress else None
+    display = Progress(f"tune {controller} on {robot}", mode=progress)
     with _open(runner, workers, scheduler) as opened:
+        with display.phase("trials", trials, "trials", failures="infeasible") as phase:
 
-        def objective(trial: optuna.Trial) -> float:
-            scales = {key: trial.suggest_float(f"scale_{key}", 1.0 / span, span, log=True) for key in keys}
-            measured = _evaluate(tuning_plants, scaled(scales), opened, tv_weight)
-            _constrain(trial, measured)
-            if bar is not None:
-                bar.update(1, int(not trial.user_attrs["feasible"]))
-            return measured["cost"] if math.isfinite(measured["cost"]) else 1e9
+            def objective(trial: optuna.Trial) -> float:
+                scales = {key: trial.suggest_float(f"scale_{key}", 1.0 / span, span, log=True) for key in keys}
+                measured = _evaluate(tuning_plants, scaled(scales), opened, tv_weight)
+                _constrain(trial, measured)
+                phase.advance(1, int(not trial.user_attrs["feasible"]))
+                return measured["cost"] if math.isfinite(measured["cost"]) else 1e9
 
-        try:
             search.optimize(objective, n_trials=trials)
-        finally:
-            if bar is not None:
-                bar.close()
         feasible = [t for t in search.trials if t.user_attrs.get("feasible")]
         best = min(feasible, key=lambda t: t.value) if feasible else None
         tuned = scaled({key: best.params[f"scale_{key}"] for key in keys}) if best else None
