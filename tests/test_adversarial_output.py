@@ -27,6 +27,7 @@ from adversarial import (
     assert_refused,
     command,
     in_process,
+    run_nasmc,
     small_filesystem,
     two_link_run,
 )
@@ -45,6 +46,32 @@ def test_interrupted_folder_is_absent(tmp_path: Path, interrupt: BaseException) 
         folder.file("a.txt").write_text("first")
         raise interrupt
     assert_complete_or_absent(tmp_path / "out", [])
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_failed_run_leaves_no_folders_it_made_on_the_way(tmp_path: Path) -> None:
+    with pytest.raises(KeyboardInterrupt), output_folder(tmp_path / "a" / "b" / "out", names=["a.txt"]) as folder:
+        assert (tmp_path / "a" / "b").is_dir()  # made for the run
+        folder.file("a.txt").write_text("first")
+        raise KeyboardInterrupt
+    assert os.listdir(tmp_path) == []
+    (tmp_path / "kept").mkdir()  # a folder that was there before stays, empty or not
+    with pytest.raises(KeyboardInterrupt), output_folder(tmp_path / "kept" / "new" / "out") as folder:
+        raise KeyboardInterrupt
+    assert os.listdir(tmp_path) == ["kept"] and os.listdir(tmp_path / "kept") == []
+    with output_folder(tmp_path / "c" / "d" / "out", names=["a.txt"]) as folder:
+        folder.file("a.txt").write_text("done")
+    assert (tmp_path / "c" / "d" / "out" / "a.txt").read_text() == "done"  # a run that succeeds keeps them
+
+
+def test_a_run_refused_or_failing_after_the_checks_makes_no_folder(tmp_path: Path) -> None:
+    refused = run_nasmc(*RUN, "--duration", "-1", "--out", "deep/er/run", cwd=tmp_path)
+    assert_refused(refused.returncode, refused.stderr, "--duration")
+    diverging = run_nasmc(*RUN, "--duration", "0.5", "--rate", "20", "--out", "deep/er/run", cwd=tmp_path)
+    assert_refused(diverging.returncode, diverging.stderr, "diverged")
+    assert os.listdir(tmp_path) == []
+    with pytest.raises(OutputError, match="name too long"):
+        output.check_folder_target(tmp_path / ("x" * 300) / "run", force=False)
     assert os.listdir(tmp_path) == []
 
 

@@ -105,20 +105,25 @@ def _kind(mode: int) -> str:
 
 
 def _check_parent(target: Path) -> Path:
-    """The existing folder an output goes into (created if missing), refused if unusable."""
-    parent = target.parent
+    """The folder an output goes into, refused if unusable; returns its nearest existing folder.
+
+    Nothing is created here: a missing folder is checked through its nearest existing ancestor
+    (may we create it there, are the names short enough, is that disk writable and not full)
+    and made only by :func:`claim` when the output is written, so a run that fails or is
+    refused leaves no empty folders behind.
+    """
+    existing, missing = target.parent, []
+    while not existing.exists() and existing != existing.parent:
+        missing.append(existing.name)
+        existing = existing.parent
+    if not existing.is_dir():
+        raise OutputError(target, f"{_first_non_folder(target.parent)} is not a folder", fix="choose another path")
+    if missing:
+        _check_creatable(target, existing, missing)
     try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise OutputError(target, f"{_first_non_folder(parent)} is not a folder", fix="choose another path") from None
-    except OSError as error:
-        raise _os_error(target, error) from None
-    if not parent.is_dir():
-        raise OutputError(target, f"{_first_non_folder(parent)} is not a folder", fix="choose another path")
-    try:
-        free = os.statvfs(parent)
+        free = os.statvfs(existing)
     except (OSError, AttributeError):  # no statvfs (not POSIX): the writes themselves will tell
-        return parent
+        return existing
     if free.f_flag & os.ST_RDONLY:
         raise OutputError(target, "the filesystem is read-only", fix="choose a folder on a writable disk")
     if free.f_blocks == 0:
@@ -130,7 +135,48 @@ def _check_parent(target: Path) -> Path:
             f"the disk is full ({available // 1000} kB free, a run needs at least {MIN_FREE_BYTES // 1_000_000} MB)",
             fix="free some space or choose a folder on another disk",
         )
-    return parent
+    return existing
+
+
+def _check_creatable(target: Path, existing: Path, missing: list[str]) -> None:
+    """Refuse missing folders that could not be made in ``existing`` (permission, name length)."""
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise _os_error(target, PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(existing)))
+    try:
+        longest = os.pathconf(existing, "PC_NAME_MAX")
+    except (OSError, ValueError, AttributeError):
+        return
+    if any(len(os.fsencode(name)) > longest for name in missing):
+        raise _os_error(target, OSError(errno.ENAMETOOLONG, os.strerror(errno.ENAMETOOLONG)))
+
+
+def _make_folders(folder: Path, target: Path) -> list[Path]:
+    """Create ``folder`` and its missing parents; the ones created, deepest first."""
+    missing = []
+    while not folder.is_dir() and folder != folder.parent:
+        missing.append(folder)
+        folder = folder.parent
+    created: list[Path] = []
+    for path in reversed(missing):
+        try:
+            path.mkdir()
+        except FileExistsError:
+            if not path.is_dir():
+                _remove_empty(created)
+                raise OutputError(target, f"{path} is not a folder", fix="choose another path") from None
+            continue  # another process made it meanwhile: not ours to remove
+        except OSError as error:
+            _remove_empty(created)
+            raise _os_error(target, error) from None
+        created.insert(0, path)
+    return created
+
+
+def _remove_empty(folders: list[Path]) -> None:
+    """Remove those of the folders (deepest first) that are empty; the others stay as they are."""
+    for folder in folders:
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 def _first_non_folder(path: Path) -> Path:
@@ -217,18 +263,25 @@ def _check_existing_folder(target: Path, force: bool, names: Collection[str]) ->
 def claim(target: Path) -> Iterator[None]:
     """Hold the exclusive claim on an output path while the block runs.
 
+    Missing folders on the way to ``target`` are created first, and removed again afterwards if
+    they are still empty (the run failed, was interrupted or was refused).
+
     Raises:
         OutputBusyError: Another process holds the claim.
         OutputError: The lock file cannot be created.
     """
-    lock = target.parent / f"{LOCK_PREFIX}{target.name}"
-    descriptor = _lock(lock, target)
+    created = _make_folders(target.parent, target)  # removed again if the output never arrives
     try:
-        yield
+        lock = target.parent / f"{LOCK_PREFIX}{target.name}"
+        descriptor = _lock(lock, target)
+        try:
+            yield
+        finally:
+            with contextlib.suppress(OSError):
+                os.unlink(lock)
+            os.close(descriptor)
     finally:
-        with contextlib.suppress(OSError):
-            os.unlink(lock)
-        os.close(descriptor)
+        _remove_empty(created)
 
 
 def _lock(lock: Path, target: Path) -> int:
