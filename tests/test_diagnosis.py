@@ -75,6 +75,19 @@ def test_gains_too_high_are_named_with_the_scale_that_holds():
     _holds(fixed, "sliding_mode")
 
 
+def test_a_pd_loop_far_too_slow_for_its_gains_is_fixed_by_scaling_them_together():
+    """At 20 Hz neither Kp nor Kd of the two-link's PD holds alone: the remedy scales both, and the rate is named."""
+    chosen = dataclasses.replace(scenario(load("two_link"), kind="nominal", duration=0.5), torque_limit=None)
+    slow = chosen.with_options(control_rate=20.0)
+    error = _diverge(slow, "pd_gravity")
+    assert error.cause == "gains_too_high" and sorted(error.remedy["gains"]) == ["Kd", "Kp"]
+    scale = error.remedy["scale"]
+    assert 0 < scale < 1 and f"multiply Kp and Kd by {scale:.3g}" in str(error)
+    assert "too high for 20 Hz" in str(error) and "or raise the rate to" in str(error)
+    gains = {name: (np.asarray(value) * scale).tolist() for name, value in slow.gains["pd_gravity"].items()}
+    _holds(_with_gains(slow, "pd_gravity", **gains), "pd_gravity")
+
+
 def test_a_massless_plant_is_diagnosed_and_locking_the_joint_holds():
     robot = load("prismatic_arm")
     chosen = scenario(robot, kind="nominal", derived=True, duration=0.5)

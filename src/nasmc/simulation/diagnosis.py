@@ -15,7 +15,8 @@ first cause that fits, in this order:
   depend on the rate);
 - ``"gains_too_high"``: the same, when that rate is beyond :data:`MAX_SENSIBLE_RATE` or more
   than :data:`RATE_FACTOR_FOR_GAINS` times the run's: the remedy scales the gain that sets the
-  fastest mode (``{"gain": "sigma", "scale": f}``) so the loop holds at the run's rate;
+  fastest mode (``{"gain": "sigma", "gains": ["sigma"], "scale": f}``), or all the loop's gains
+  together when no single one will do, so the loop holds at the run's rate;
 - ``"disturbance_beyond_bound"``: the external torque exceeded the torque limit, or what the
   linear feedback holds within 1 rad (``{"disturbance_scale": f}``);
 - ``"adaptation_too_fast"``: θ̂ moved by more than the size of the model's parameters (``{"Lambda_scale": f}``, the
@@ -170,36 +171,49 @@ def _sampling(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:
 def _gains_too_high(
     seen: RunSeen, q: NDArray[np.float64], radius: float, needed: float
 ) -> tuple[str, str, dict[str, Any]]:
-    """Which gain to lower, and by how much, for the loop to hold at the run's rate with the margin."""
+    """Which gains to lower, and by how much, for the loop to hold at the run's rate with the margin.
+
+    The gain whose scaling alone holds the loop at the largest scale is named; when no single one
+    does (a PD loop whose Kd alone is already too stiff for the rate), all of them together.
+    """
     controller = seen.controller
     names = [name for name in ("sigma", "K1", "Kp", "Kd") if hasattr(controller, name)]
     mass = controller.robot.mass_matrix(q)
-    best: tuple[str, float] = (names[0], 1.0)
+    chosen, scale = names[:1], 0.0
     for name in names:
-        original = np.array(getattr(controller, name), dtype=float)
-        scale = _stable_scale(controller, name, original, mass, seen.control_rate)
-        setattr(controller, name, original)
-        if scale > 0 and (best[1] == 1.0 or scale > best[1]):
-            best = (name, scale)
-    name, scale = best
+        here = _stable_scale(controller, [name], mass, seen.control_rate)
+        if here > scale:
+            chosen, scale = [name], here
+    if scale == 0.0:
+        chosen, scale = names, _stable_scale(controller, names, mass, seen.control_rate)
+    where = "any sensible control rate" if needed > MAX_SENSIBLE_RATE else f"{seen.control_rate:g} Hz"
+    rate = "" if needed > MAX_SENSIBLE_RATE else f"; or raise the rate to {float(np.ceil(needed)):g} Hz"
+    which = " and ".join(chosen)
+    fix = f"multiply {which} by {scale:.3g}" if scale > 0 else f"no scale down to 1e-12 of {which} holds"
     return (
         "gains_too_high",
-        f"the gains are too high for any sensible control rate: the sampled loop has spectral radius {radius:.3g} at "
-        f"{seen.control_rate:g} Hz and would need {needed:.3g} Hz; multiply {name} by {scale:.3g} (or use the "
+        f"the gains are too high for {where}: the sampled loop has spectral radius {radius:.3g} at "
+        f"{seen.control_rate:g} Hz and would need {needed:.3g} Hz; {fix}{rate} (or use the "
         "derived gains of nasmc.scenarios.scenario(robot))",
-        {"gain": name, "scale": scale},
+        {"gain": chosen[0], "gains": chosen, "scale": scale},
     )
 
 
-def _stable_scale(controller: Controller, name: str, original: NDArray[np.float64], mass: Any, rate: float) -> float:
-    """The largest power-of-ten scale ≤ 1 of one gain at which the loop holds with the margin (0 if none)."""
-    for exponent in range(0, 13):
-        scale = 10.0 ** (-exponent)
-        setattr(controller, name, original * scale)
-        feedback = feedback_matrix(controller, mass)
-        if feedback is not None and lowest_rate(feedback, ADVICE_MARGIN) <= rate:
-            return scale
-    return 0.0
+def _stable_scale(controller: Controller, names: list[str], mass: Any, rate: float) -> float:
+    """The largest power-of-ten scale ≤ 1 of the named gains at which the loop holds with the margin (0 if none)."""
+    originals = {name: np.array(getattr(controller, name), dtype=float) for name in names}
+    try:
+        for exponent in range(0, 13):
+            scale = 10.0 ** (-exponent)
+            for name, original in originals.items():
+                setattr(controller, name, original * scale)
+            feedback = feedback_matrix(controller, mass)
+            if feedback is not None and lowest_rate(feedback, ADVICE_MARGIN) <= rate:
+                return scale
+        return 0.0
+    finally:
+        for name, original in originals.items():
+            setattr(controller, name, original)
 
 
 def _disturbance(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:
