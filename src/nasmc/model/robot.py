@@ -6,6 +6,7 @@ module only turns them into the paper's notation (Eq. 1 and Eq. 11) and guards t
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -191,7 +192,7 @@ class Robot:
         _check_physical(theta.reshape(self.body_count, 10), self.body_names)
         model = pin.Model(self._model)
         for body in range(self.body_count):
-            model.inertias[body + 1] = pin.Inertia.FromDynamicParameters(theta[10 * body : 10 * body + 10])
+            model.inertias[body + 1] = _inertia(theta[10 * body : 10 * body + 10])
         robot = Robot(
             model,
             self.visual_model,
@@ -515,6 +516,20 @@ def _check_model(model: pin.Model, name: str) -> None:
             )
 
 
+def _inertia(parameters: NDArray[np.float64]) -> pin.Inertia:
+    """One body's inertia from its ten standard parameters (see :attr:`Robot.parameters`).
+
+    A massless body (a URDF link with no ``<inertial>`` between two joints) keeps its rotational
+    inertia, where Pinocchio's ``FromDynamicParameters`` divides the first moment by the zero mass
+    and gives NaN.
+    """
+    if parameters[0] > 0.0:
+        return pin.Inertia.FromDynamicParameters(parameters)
+    ixx, ixy, iyy, ixz, iyz, izz = parameters[4:10]
+    rotational = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    return pin.Inertia(0.0, np.zeros(3), rotational)
+
+
 def _check_physical(bodies: NDArray[np.float64], names: Sequence[str]) -> None:
     """Refuse parameters that no rigid body can have; ``bodies`` holds one body's ten per row."""
     for mass, name in zip(bodies[:, 0], names, strict=True):
@@ -577,9 +592,15 @@ def _lock_joints(
         if joint not in names:
             raise UnknownNameError("joint to lock", joint, names)
         j = model.getJointId(joint)
-        if model.joints[j].nq != 1:
-            raise ModelError(f"cannot lock {joint!r} at {value}: only 1-DOF non-continuous joints can be locked")
-        reference[model.joints[j].idx_q] = finite_number(f"locked position of {joint}", value)
+        joint_model, angle = model.joints[j], finite_number(f"locked position of {joint}", value)
+        if joint_model.nq == 1:
+            reference[joint_model.idx_q] = angle
+        elif joint_model.nq == 2 and joint_model.nv == 1:  # continuous: (cos θ, sin θ)
+            reference[joint_model.idx_q : joint_model.idx_q + 2] = (math.cos(angle), math.sin(angle))
+        else:
+            raise ModelError(
+                f"cannot lock {joint!r} at {value}: only revolute, continuous and prismatic joints can be locked"
+            )
         ids.append(j)
     renamed = _rename_shadowed_links(model)  # a link named like a joint breaks Pinocchio's frame lookups
     try:

@@ -467,7 +467,10 @@ def regressor_sums(
     basis = np.stack([pin.bodyRegressor(pin.Motion.Zero(), pin.Motion(unit[m])) for m in range(6)], axis=2)
     down = pin.Motion(-model.gravity.linear, np.zeros(3))
     joints = range(1, model.njoints)
-    jacobians = np.stack([pin.getJointJacobian(model, data, joint, pin.LOCAL) for joint in joints])  # (B, 6, n)
+    # reshape: Pinocchio returns a one-column Jacobian (a 1-DOF arm) as a vector of 6.
+    jacobians = np.stack(
+        [np.reshape(pin.getJointJacobian(model, data, joint, pin.LOCAL), (6, model.nv)) for joint in joints]
+    )  # (B, 6, n)
     bodies = np.stack([pin.bodyRegressor(data.v[j], data.a[j] + data.oMi[j].actInv(down)) for j in joints])
     weighted = np.einsum("bfi,i,bgi->bfg", jacobians, weights, jacobians)  # J_b W J_bᵀ, (B, 6, 6)
     energy = np.einsum("bfp,bfg,bgp->bp", bodies, weighted, bodies, optimize=True).reshape(-1)

@@ -1,0 +1,135 @@
+"""A user's own arm, attacked: odd but valid URDFs through the whole path (load, derive, every controller).
+
+Each URDF here is generated under tmp_path by :func:`arm_urdf` and is small, so that the derived
+scenario and every controller's short run take well under a second. An attack asserts what the user
+sees: a result with finite numbers and the right units, or one NasmcError naming the file, the
+joint or link, and the fix.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import nasmc
+from nasmc.control import CONTROLLERS
+from nasmc.studies.compare import compare
+from nasmc.studies.scenarios import scenario
+
+#: A revolute joint's limits that a derived scenario can use.
+LIMIT = 'lower="-2" upper="2" effort="50" velocity="3"'
+#: Short runs: the attacks look for tracebacks, NaN and wrong labels, not for tracking figures.
+DURATION = 0.3
+
+
+def link(name: str, mass: float | None = 1.0, inertia: Sequence[float] = (0.01, 0, 0, 0.01, 0, 0.005)) -> str:
+    """A link with its centre of mass 0.1 m along z; ``mass=None`` for a link without ``<inertial>``."""
+    if mass is None:
+        return f'<link name="{name}"/>'
+    ixx, ixy, ixz, iyy, iyz, izz = inertia
+    return (
+        f'<link name="{name}"><inertial><origin xyz="0 0 0.1"/><mass value="{mass}"/>'
+        f'<inertia ixx="{ixx}" ixy="{ixy}" ixz="{ixz}" iyy="{iyy}" iyz="{iyz}" izz="{izz}"/></inertial></link>'
+    )
+
+
+def joint(name: str, parent: str, child: str, kind: str = "revolute", axis: str = "0 1 0", limit: str | None = LIMIT):
+    """A joint 0.2 m along its parent's z axis."""
+    limits = "" if limit is None else f"<limit {limit}/>"
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="0 0 0.2"/><axis xyz="{axis}"/>{limits}</joint>'
+    )
+
+
+def arm_urdf(path: Path, n: int = 3, *, kinds=None, limits=None, axes=None, links=None, extra=(), name="arm") -> Path:
+    """A serial arm base → l0 → … → l{n-1}, joints j0…j{n-1}; per-joint overrides and extra elements."""
+    parts = ['<link name="base"/>']
+    for i in range(n):
+        parts.append(link(f"l{i}") if links is None or links[i] is None else links[i])
+        kind = "revolute" if kinds is None else kinds[i]
+        axis = ("0 0 1" if i % 2 == 0 else "0 1 0") if axes is None else axes[i]
+        limit = LIMIT if limits is None else limits[i]
+        parts.append(joint(f"j{i}", "base" if i == 0 else f"l{i - 1}", f"l{i}", kind, axis, limit))
+    parts += list(extra)
+    path.write_text(f'<?xml version="1.0"?>\n<robot name="{name}">{"".join(parts)}</robot>', encoding="utf-8")
+    return path
+
+
+def run_every_controller(robot: nasmc.Robot, duration: float = DURATION):
+    """The derived scenario of ``robot`` and every controller on it; every figure finite."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", nasmc.NasmcWarning)
+        chosen = scenario(robot, derived=True, duration=duration)
+    comparison = compare(chosen)
+    assert [row.controller for row in comparison.rows] == list(CONTROLLERS)
+    for row in comparison.rows:
+        assert not row.diverged, (row.controller, row.message)
+        assert np.all(np.isfinite(row.err_max_deg)) and np.all(np.isfinite(row.tau_rms_nm)), row.controller
+        assert row.result is not None and np.all(np.isfinite(row.result.tau))
+    return chosen, comparison
+
+
+# ------------------------------------------------------------------------------- degrees of freedom
+@pytest.mark.parametrize("kind", ["revolute", "prismatic", "continuous"])
+def test_a_one_joint_arm_runs_every_controller(tmp_path: Path, kind: str):
+    """A 1-DOF arm: Pinocchio returns its one-column Jacobian as a vector (the design's einsum broke)."""
+    limit = {"revolute": LIMIT, "prismatic": 'lower="0" upper="0.3" effort="100" velocity="0.5"'}.get(
+        kind, 'effort="50" velocity="3"'
+    )
+    robot = nasmc.load_arm(arm_urdf(tmp_path / "one.urdf", 1, kinds=[kind], axes=["0 1 0"], limits=[limit]))
+    assert robot.ndof == 1
+    _, comparison = run_every_controller(robot)
+    assert comparison.rows[0].error_units == (("mm",) if kind == "prismatic" else ("deg",))
+
+
+def test_a_mimic_pair_after_one_joint_leaves_a_one_joint_arm(tmp_path: Path):
+    """A <mimic> pair is the end effector, locked together; what is left is one joint."""
+    mimic = joint("j2", "l1", "l2").replace("</joint>", '<mimic joint="j1" multiplier="2" offset="0.1"/></joint>')
+    path = arm_urdf(tmp_path / "mimic.urdf", 2, extra=[link("l2"), mimic])
+    robot = nasmc.load_arm(path)
+    assert robot.joint_names == ["j0"]
+    assert robot.locked_joints["j2"] == pytest.approx(2 * robot.locked_joints["j1"] + 0.1)
+    run_every_controller(robot)
+
+
+# ------------------------------------------------------------------------------------------ masses
+@pytest.mark.parametrize("middle", [None, 0.0], ids=["no inertial", "zero mass"])
+def test_a_massless_link_between_two_joints(tmp_path: Path, middle: float | None):
+    """A massless intermediate link (common between two joints of one motor): its plant was NaN."""
+    links = [None, link("l1", middle, (0, 0, 0, 0, 0, 0)), None]
+    robot = nasmc.load_arm(arm_urdf(tmp_path / "massless.urdf", links=links))
+    plant = robot.with_parameters(robot.parameters * 1.2)
+    assert np.all(np.isfinite(plant.parameters))
+    q = np.array([0.3, -0.4, 0.5])
+    # The scaled plant's gravity is exactly 1.2 × the model's (gravity is linear in the parameters).
+    np.testing.assert_allclose(plant.gravity(q), 1.2 * robot.gravity(q), rtol=1e-12, atol=1e-12)
+    run_every_controller(robot)
+
+
+# ----------------------------------------------------------------------------------------- locking
+def test_a_continuous_joint_off_the_arm_is_locked_at_its_angle(tmp_path: Path):
+    """Wheels and roll joints in side branches (PR2, TIAGo) are continuous: locking them was refused."""
+    extra = [link("wheel"), joint("wheel_joint", "base", "wheel", "continuous", "1 0 0", 'effort="5" velocity="9"')]
+    path = arm_urdf(tmp_path / "wheel.urdf", extra=extra)
+    full = nasmc.Robot.from_urdf(path)
+    robot = nasmc.Robot.from_urdf(path, locked_joints={"wheel_joint": 0.7})
+    assert robot.joint_names == ["j0", "j1", "j2"]
+    # Independent check: the locked wheel's pose equals the full model's at the same angle.
+    angles = {"j0": 0.1, "j1": 0.2, "j2": -0.3, "wheel_joint": 0.7}
+    q = full.configuration(np.array([angles[name] for name in full.joint_names]))
+    pin.framesForwardKinematics(full.model, full.data, q)
+    reduced_q = robot.configuration(np.array([0.1, 0.2, -0.3]))
+    pin.framesForwardKinematics(robot.model, robot.data, reduced_q)
+    wheel_full = full.data.oMf[full.model.getFrameId("wheel")]
+    wheel_reduced = robot.data.oMf[robot.model.getFrameId("wheel")]
+    np.testing.assert_allclose(wheel_reduced.rotation, wheel_full.rotation, atol=1e-12)
+    assert math.isclose(wheel_reduced.rotation[1, 1], math.cos(0.7), abs_tol=1e-12)
+    # load_arm locks it (a side branch) by itself and the arm runs.
+    run_every_controller(nasmc.load_arm(path))
