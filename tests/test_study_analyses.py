@@ -101,6 +101,31 @@ def test_tune_writes_gains_that_run_and_compare_accept(tmp_path, capsys) -> None
     assert load_study(study_file).gains["adaptive_sliding_mode"]["K1"] == saved["gains"]["K1"]
 
 
+def test_cma_es_starts_from_the_derived_gains_and_ranks_infeasible_trials_last(monkeypatch) -> None:
+    from nasmc.studies import tuning
+
+    options = {"trials": 4, "plants": 1, "held_out": 1, "duration": 0.2, "out": None, "workers": 0, "progress": None}
+    report = tune("two_link", "sliding_mode", sampler="cmaes", **options)
+    assert report["sampler"] == "cmaes" and report["trials"] == 4
+    assert report["tuning_cost"] <= report["derived_tuning_cost"] == report["history"][0]
+    real = tuning._constrain
+
+    def only_the_first_feasible(trial, measured, for_sampler=True) -> None:  # CMA-ES sees no constraints
+        real(trial, measured, for_sampler)
+        if trial.number > 0:
+            trial.set_user_attr("feasible", False)
+
+    monkeypatch.setattr(tuning, "_constrain", only_the_first_feasible)
+    report = tune("two_link", "sliding_mode", sampler="cmaes", **options)
+    assert all(value >= tuning.INFEASIBLE_COST for value in report["history"][1:])
+    assert report["history_feasible"] == [True, False, False, False]
+    assert report["scales"] == {key: 1.0 for key in report["scales"]}  # the best feasible: the derived gains
+    with pytest.raises(nasmc.NasmcError, match="--sampler"):
+        tune("two_link", sampler="random", **options)
+    with pytest.raises(nasmc.NasmcError, match="--held-out"):
+        tune("two_link", **{**options, "held_out": 0})
+
+
 def test_bad_gains_files_are_refused(tmp_path) -> None:
     bad = tmp_path / "bad.json"
     bad.write_text('{"controller": "pid", "gains": {}}')

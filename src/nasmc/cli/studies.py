@@ -184,6 +184,7 @@ def _run_monte_carlo(args: argparse.Namespace) -> int:
         mass_spread=args.mass_spread,
         duration=args.duration,
         seed=args.seed,
+        sampler=args.sampler,
         out=args.out,
         force=args.force,
         resume=args.resume,
@@ -333,6 +334,9 @@ def _add_tune(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tv-weight", type=float, default=1e-4, help="w of the cost, deg per N·m/s (1e-4)")
     parser.add_argument("--span", type=float, default=10.0, help="each gain factor in [1/span, span] (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the sampler and the plants (default 0)")
+    parser.add_argument(
+        "--sampler", default="tpe", help="tpe (default; Optuna's TPE with the constraints) or cmaes (CMA-ES)"
+    )
     parser.add_argument("--out", default="gains.json", help="the gains file to write (default gains.json)")
     parser.add_argument("--figure", default=None, help="PNG of the trials and the held-out plants (default: none)")
     parser.add_argument("--force", action="store_true", help="overwrite the gains file and the figure")
@@ -354,6 +358,7 @@ def _run_tune(args: argparse.Namespace) -> int:
         tv_weight=args.tv_weight,
         span=args.span,
         seed=args.seed,
+        sampler=args.sampler,
         out=args.out,
         force=args.force,
         workers=args.workers,

@@ -2,15 +2,16 @@
 
 :func:`tune` searches a controller's gains as one log-scaled factor per gain (K1, K2, σ, Λ for
 the sliding-mode laws; Kp, Kd for PD + gravity and computed torque) around the scenario's
-derived gains, over [1/span, span], with Optuna's TPE sampler (seeded). The first trial is the
-derived gains themselves. A trial runs the controller on ``plants`` sampled plants (Latin
+derived gains, over [1/span, span], with Optuna's TPE sampler or CMA-ES (``sampler``, seeded).
+The first trial is the derived gains themselves. A trial runs the controller on ``plants`` sampled plants (Latin
 hypercube over the mass scale ±30 % and the payload from 0 to twice the scenario's, one spawned
 vibration seed each) and its cost is
 
     J = 95th percentile over the plants of ( max_j max_t |Δq_j| [deg] + w · max_j TV(τ_j) [N·m/s] )
 
 with the constraints: no run diverges, and the torque saturates in less than 1 % of the steps
-of every joint (TPE's ``constraints_func``). The best feasible gains are written to a
+of every joint (TPE's constraints; CMA-ES, which has none, sees an infeasible trial's cost
+raised above every feasible one). The best feasible gains are written to a
 ``gains.json`` that ``nasmc run``, ``nasmc compare`` (``--gains FILE``), a study (``gains_file``)
 and :func:`apply_gains` accept, and tuned and derived gains are compared on ``held_out`` other
 plants (another seed) that the tuning never saw.
@@ -40,6 +41,10 @@ if TYPE_CHECKING:
 
 #: The largest share of steps a joint's torque may be saturated in a feasible trial.
 MAX_SATURATION = 0.01
+#: Optuna samplers :func:`tune` offers.
+SAMPLERS = ("tpe", "cmaes")
+#: The lowest cost CMA-ES sees for an infeasible trial (feasible costs are degrees: far below).
+INFEASIBLE_COST = 1e6
 #: Default weight of TV(τ) in the cost [deg per N·m/s].
 TV_WEIGHT = 1e-4
 #: Seed offset of the held-out plants.
@@ -136,6 +141,7 @@ def tune(
     span: float = 10.0,
     mass_spread: float = 0.3,
     seed: int = 0,
+    sampler: str = "tpe",
     out: str | Path | None = "gains.json",
     force: bool = False,
     workers: int | None = None,
@@ -157,6 +163,9 @@ def tune(
         span: Each gain's factor lies in [1/span, span] (log-uniform).
         mass_spread: Plant mass scale in [1 − spread, 1 + spread].
         seed: Seed of the sampler and of the tuning plants.
+        sampler: ``"tpe"`` (Optuna's TPE with the constraints) or ``"cmaes"`` (CMA-ES from the
+            derived gains; it knows no constraints, so an infeasible trial's cost is raised to
+            :data:`INFEASIBLE_COST` and ranks behind every feasible one).
         out: The gains file to write, or None.
         force: Overwrite ``out``.
         workers: Worker processes (see :func:`nasmc.studies.study.study`).
@@ -171,6 +180,8 @@ def tune(
     import optuna
 
     _check(trials, plants, held_out, span, out, force)
+    if sampler not in SAMPLERS:
+        raise ParameterError("sampler (--sampler)", sampler, f"use one of {', '.join(SAMPLERS)}")
     base, derived, keys, plant_sets = _setup(robot, controller, duration, control_rate, mass_spread, seed)
     tuning_plants = {**plant_sets, "samples": plants, "seed": seed}
     held_plants = {**plant_sets, "samples": held_out, "seed": seed + HELD_OUT_SEED}
@@ -182,7 +193,7 @@ def tune(
         return gains
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    search = _search(seed)
+    search = _search(seed, sampler)
     search.enqueue_trial({f"scale_{key}": 1.0 for key in keys})
     display = Progress(f"tune {controller} on {robot}", mode=progress)
     with _open(runner, workers, scheduler) as opened:
@@ -191,9 +202,11 @@ def tune(
             def objective(trial: optuna.Trial) -> float:
                 scales = {key: trial.suggest_float(f"scale_{key}", 1.0 / span, span, log=True) for key in keys}
                 measured = _evaluate(tuning_plants, scaled(scales), opened, tv_weight)
-                _constrain(trial, measured)
-                phase.advance(1, int(not trial.user_attrs["feasible"]))
-                return measured["cost"] if math.isfinite(measured["cost"]) else 1e9
+                _constrain(trial, measured, for_sampler=sampler == "tpe")
+                feasible_here = trial.user_attrs["feasible"]
+                phase.advance(1, int(not feasible_here))
+                value = measured["cost"] if math.isfinite(measured["cost"]) else 1e9
+                return value if feasible_here or sampler == "tpe" else max(value, INFEASIBLE_COST)
 
             search.optimize(objective, n_trials=trials)
         feasible = [t for t in search.trials if t.user_attrs.get("feasible")]
@@ -206,8 +219,13 @@ def tune(
 
 
 def _check(trials: int, plants: int, held_out: int, span: float, out: str | Path | None, force: bool) -> None:
-    if trials < 1 or plants < 1 or held_out < 1 or not span > 1:
-        raise ParameterError("trials/plants/held_out/span", (trials, plants, held_out, span), "use >= 1 and span > 1")
+    counts = {"trials (--trials)": trials, "plants (--plants)": plants, "held_out (--held-out)": held_out}
+    for name, count in counts.items():
+        if not isinstance(count, int) or count < 1:
+            raise ParameterError(name, count, "use a whole number >= 1")
+    if not (isinstance(span, int | float) and math.isfinite(span) and span > 1):
+        fix = "use a finite number > 1: each gain's factor lies in [1/span, span]"
+        raise ParameterError("span (--span)", span, fix)
     if out is not None:
         check_writable([Path(out)], force)
 
@@ -251,6 +269,7 @@ def _tune_report(values: dict[str, Any], search: Any, feasible: list[Any], out: 
         "cost": "p95 over plants of (max_j max|Δq_j| [deg] + w · max_j TV(τ_j) [N·m/s]); "
         f"w = {values['tv_weight']:g}; constraints: no divergence, saturation < {100 * MAX_SATURATION:g} %",
         "tv_weight": values["tv_weight"],
+        "sampler": values["sampler"],
         "trials": len(search.trials),
         "feasible_trials": len(feasible),
         "plants": values["plants"],
@@ -281,10 +300,13 @@ def _tune_report(values: dict[str, Any], search: Any, feasible: list[Any], out: 
     return report
 
 
-def _search(seed: int) -> Any:
-    """An Optuna study with a seeded TPE sampler that respects the trials' constraints."""
+def _search(seed: int, sampler: str) -> Any:
+    """An Optuna study with a seeded sampler: TPE respecting the trials' constraints, or CMA-ES."""
     import optuna
 
+    if sampler == "cmaes":  # its start, the middle of each log range [1/span, span], is 1: the derived gains
+        chosen = optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
+        return optuna.create_study(direction="minimize", sampler=chosen)
     if hasattr(optuna.trial.Trial, "set_constraint"):  # Optuna >= 5
         sampler = optuna.samplers.TPESampler(seed=seed)
     else:
@@ -292,14 +314,18 @@ def _search(seed: int) -> Any:
     return optuna.create_study(direction="minimize", sampler=sampler)
 
 
-def _constrain(trial: Any, measured: dict[str, Any]) -> None:
-    """Record a trial's constraints (≤ 0 feasible): no divergence, saturation below MAX_SATURATION."""
+def _constrain(trial: Any, measured: dict[str, Any], for_sampler: bool = True) -> None:
+    """Record a trial's constraints (≤ 0 feasible): no divergence, saturation below MAX_SATURATION.
+
+    ``for_sampler`` False keeps them from Optuna's own constraints (CMA-ES would warn that it
+    ignores them); the trial's ``feasible`` attribute is set either way.
+    """
     saturation = measured["max_saturation"] if measured["max_saturation"] is not None else 1.0
     constraints = {"diverged": float(measured["diverged"]), "saturation": saturation - MAX_SATURATION}
     trial.set_user_attr("constraints", list(constraints.values()))
     trial.set_user_attr("feasible", all(value <= 0 for value in constraints.values()))
     trial.set_user_attr("measured", measured)
-    if hasattr(trial, "set_constraint"):
+    if for_sampler and hasattr(trial, "set_constraint"):
         for key, value in constraints.items():
             trial.set_constraint(key, value)
 
