@@ -58,7 +58,25 @@ def json_report(args: argparse.Namespace, robot: Any, scenario: Any, **fields: A
     from .. import __version__
 
     header = {"command": args.command, "nasmc_version": __version__, "robot": robot, "scenario": scenario}
-    return json.dumps({**header, **fields})
+    return json.dumps(finite_json({**header, **fields}), allow_nan=False)
+
+
+def finite_json(value: Any) -> Any:
+    """``value`` with every NaN or infinite number as None (JSON has none; Python would write a bare NaN).
+
+    NumPy scalars and arrays become plain numbers and lists on the way.
+    """
+    if isinstance(value, dict):
+        return {key: finite_json(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite_json(item) for item in value]
+    if isinstance(value, np.ndarray):
+        return finite_json(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:

@@ -191,9 +191,10 @@ def _remote_runner(address: str, workers: int | None) -> Iterator[Runner]:
     """A client of the scheduler at ``address``, once ``workers`` (default 1) of its workers have joined."""
     from distributed import Client
 
+    _handshake(address)
     try:
         client = Client(address, timeout=CONNECT_TIMEOUT)
-    except (OSError, TimeoutError, ValueError) as error:
+    except Exception as error:  # anything the connection raises: nothing has run
         raise ClusterError(address, f"cannot be reached ({type(error).__name__}: {error}); nothing ran") from None
     with client:
         try:
@@ -204,3 +205,49 @@ def _remote_runner(address: str, workers: int | None) -> Iterator[Runner]:
         runner = Runner(client, address, threads)
         runner.check_workers()
         yield runner
+
+
+def _handshake(address: str) -> None:
+    """Exchange Dask's handshake with ``address`` within :data:`CONNECT_TIMEOUT`, then hang up.
+
+    ``distributed.Client`` waits without a limit for the handshake of whatever accepted the
+    connection, and reads a reply that is not Dask's as frame lengths (an HTTP server on the port
+    hangs it; other replies make it allocate exabytes). This bounds the wait and turns every
+    failure into one error naming the address.
+
+    Raises:
+        ClusterError: Nothing listens there, or what listens does not speak Dask's protocol.
+    """
+    import asyncio
+    import socket
+
+    from distributed.comm import connect as dask_connect
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        scheme, location = parse_address(address)
+        if scheme in ("tcp", "tls"):  # is anything listening at all?
+            socket.create_connection(parse_host_port(location), timeout=CONNECT_TIMEOUT).close()
+    except (OSError, ValueError, TypeError) as error:
+        raise ClusterError(address, f"cannot be reached ({type(error).__name__}: {error}); nothing ran") from None
+
+    async def exchange() -> None:
+        comm = await asyncio.wait_for(dask_connect(address, timeout=CONNECT_TIMEOUT), CONNECT_TIMEOUT)
+        await comm.close()
+
+    try:
+        asyncio.run(exchange())
+    except TimeoutError:
+        raise ClusterError(
+            address,
+            f"something accepted the connection but did not answer as a Dask scheduler within {CONNECT_TIMEOUT:g} s "
+            "(another server on that port?); check the address and port; nothing ran",
+        ) from None
+    except (OSError, ValueError) as error:
+        raise ClusterError(address, f"cannot be reached ({type(error).__name__}: {error}); nothing ran") from None
+    except Exception as error:  # a reply that is not Dask's (e.g. a huge frame length)
+        raise ClusterError(
+            address,
+            f"what listens there does not speak Dask's protocol ({type(error).__name__}); "
+            "check the address and port; nothing ran",
+        ) from None

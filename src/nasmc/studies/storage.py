@@ -10,19 +10,26 @@ Layout of a study folder::
 
 Rows reach the disk as batches finish, so an interrupted study loses at most the batches in
 flight; :meth:`StudyFolder.open` with ``resume=True`` finds the runs that are done and refuses a
-folder whose definition differs from the one given.
+folder whose definition differs from the one given. Every part carries the SHA-256 of its study
+in its Parquet metadata, so a part copied in from another study, or one damaged on disk, is
+refused by name instead of mixing its rows into the table. A study holds the folder's claim
+(:func:`nasmc.common.output.claim`) from its checks to its last row, so two studies started on one
+folder at once never mix: the second stops at once with an ``OutputBusyError``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import shutil
 from collections.abc import Sequence
 from pathlib import Path
+from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
-from ..common.output import atomic_write
-from ..errors import OutputExistsError, StudyError
+from ..common.output import atomic_write, check_file_target, claim, output_path
+from ..errors import OutputError, OutputExistsError, StudyError
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -36,10 +43,17 @@ TABLE = "results.parquet"
 CSV = "results.csv"
 #: Version of the folder layout.
 FOLDER_VERSION = 1
+#: Key of a part's Parquet metadata holding its study's digest.
+DIGEST_KEY = b"nasmc_study_digest"
+#: What nasmc writes into a study folder: the layout above and the analyses' figures. A folder
+#: holding anything else is a user's, never started in (even with force).
+OWN_ENTRIES = (STUDY_FILE, PARTS, RUNS, TABLE, CSV, "monte_carlo.png", "robustness_map.png")
 
 
 class StudyFolder:
     """The folder a study writes into (see the module docstring for its layout).
+
+    Use it as a context manager (or call :meth:`close`): it holds the folder's claim until then.
 
     Attributes:
         path: The folder.
@@ -47,14 +61,15 @@ class StudyFolder:
         done: Indices of the runs whose rows are on disk.
     """
 
-    def __init__(self, path: Path, study: Study, done: set[int]) -> None:
+    def __init__(self, path: Path, study: Study, done: set[int], hold: contextlib.ExitStack | None = None) -> None:
         self.path = path
         self.study = study
         self.done = done
+        self._hold = hold or contextlib.ExitStack()
 
     @classmethod
     def open(cls, path: str | Path, study: Study, *, resume: bool = False, force: bool = False) -> StudyFolder:
-        """Check a folder for a study, without writing anything yet.
+        """Claim and check a folder for a study, without writing anything in it yet.
 
         Args:
             path: The folder.
@@ -64,17 +79,36 @@ class StudyFolder:
                 when :meth:`start` is called).
 
         Raises:
-            StudyError: ``resume`` and the folder holds no study or another one.
-            OutputExistsError: The folder is not empty and neither ``resume`` nor ``force``.
+            StudyError: ``resume`` and the folder holds no study, another one, or a damaged part.
+            OutputExistsError: The folder holds a study and neither ``resume`` nor ``force``.
+            OutputError: A file at the path, a folder of the user's files, an unwritable place.
+            OutputBusyError: Another process is running a study in that folder right now.
         """
-        folder = Path(path)
-        if resume:
-            return cls(folder, study, _finished(folder, study))
-        if folder.exists() and any(folder.iterdir()) and not force:
-            raise OutputExistsError([str(folder)])
+        folder = output_path(path, "out")
         if folder.exists() and not folder.is_dir():
-            raise StudyError(str(folder), "is a file; give a folder for the study")
-        return cls(folder, study, set())
+            raise OutputError(folder, "it is a file, not a folder", "give the study a folder (a new name)")
+        check_file_target(folder / STUDY_FILE, force=True, argument="out")  # a file in the way, /proc, read-only
+        hold = contextlib.ExitStack()
+        hold.enter_context(claim(folder))
+        try:
+            _check_contents(folder, force or resume)
+            done = _finished(folder, study) if resume else set()
+        except BaseException:
+            hold.close()
+            raise
+        return cls(folder, study, done, hold)
+
+    def close(self) -> None:
+        """Release the folder's claim."""
+        self._hold.close()
+
+    def __enter__(self) -> StudyFolder:
+        return self
+
+    def __exit__(
+        self, kind: type[BaseException] | None, error: BaseException | None, trace: TracebackType | None
+    ) -> None:
+        self.close()
 
     def start(self) -> None:
         """Write the definition (after removing an earlier study's files when starting afresh)."""
@@ -83,7 +117,10 @@ class StudyFolder:
                 shutil.rmtree(self.path / name, ignore_errors=True)
             for name in (TABLE, CSV):
                 (self.path / name).unlink(missing_ok=True)
-        (self.path / PARTS).mkdir(parents=True, exist_ok=True)
+        try:
+            (self.path / PARTS).mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise OutputError(self.path, f"cannot be created ({error.strerror or error})") from None
         content = {
             "format_version": FOLDER_VERSION,
             "digest": self.study.digest(),
@@ -99,17 +136,21 @@ class StudyFolder:
         return self.path / RUNS
 
     def write_part(self, rows: Sequence[dict[str, Any]]) -> Path:
-        """Write one finished batch's rows as a Parquet part, atomically.
+        """Write one finished batch's rows as a Parquet part (tagged with the study's digest), atomically.
 
         Returns:
             The part's path.
         """
         import pandas as pd
+        import pyarrow as pa
+        import pyarrow.parquet as pq
 
         indices = [int(row["run"]) for row in rows]
         target = self.path / PARTS / f"runs-{min(indices):06d}-{max(indices):06d}-{len(indices)}.parquet"
-        frame = pd.DataFrame(list(rows))
-        atomic_write(target, lambda handle: frame.to_parquet(handle, index=False))
+        table = pa.Table.from_pandas(pd.DataFrame(list(rows)), preserve_index=False)
+        metadata = {**(table.schema.metadata or {}), DIGEST_KEY: self.study.digest().encode()}
+        table = table.replace_schema_metadata(metadata)
+        atomic_write(target, lambda handle: pq.write_table(table, handle))
         self.done.update(indices)
         return target
 
@@ -120,7 +161,7 @@ class StudyFolder:
         parts = sorted((self.path / PARTS).glob("*.parquet"))
         if not parts:
             return pd.DataFrame()
-        frames = [pd.read_parquet(part) for part in parts]
+        frames = [_read_part(part) for part in parts]
         table = pd.concat(frames, ignore_index=True)
         return table.drop_duplicates("run", keep="first").sort_values("run", ignore_index=True)
 
@@ -137,10 +178,27 @@ class StudyFolder:
         return table, [parquet, csv]
 
 
+def _check_contents(folder: Path, allowed: bool) -> None:
+    """Refuse a folder of the user's files, or an earlier study's folder without force / resume."""
+    if not folder.exists():
+        return
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(folder, "permission denied (the folder is not writable)", "choose a folder you may write to")
+    entries = sorted(os.listdir(folder))
+    others = [name for name in entries if name not in OWN_ENTRIES]
+    if others:
+        shown = ", ".join(others[:3]) + (" ..." if len(others) > 3 else "")
+        raise OutputError(
+            folder,
+            f"the folder holds files nasmc did not write ({shown})",
+            "give the study a new folder (nasmc starts a study only in an empty folder or one of its own)",
+        )
+    if entries and not allowed:
+        raise OutputExistsError([str(folder)], "resume it (--resume), give another --out, or pass --force")
+
+
 def _finished(folder: Path, study: Study) -> set[int]:
     """The runs already in a folder of the same study."""
-    import pandas as pd
-
     file = folder / STUDY_FILE
     if not file.is_file():
         raise StudyError(
@@ -149,7 +207,9 @@ def _finished(folder: Path, study: Study) -> set[int]:
     try:
         stored = json.loads(file.read_text())
         digest, definition = stored["digest"], stored["definition"]
-    except (ValueError, KeyError, TypeError):
+        if not isinstance(definition, dict):
+            raise TypeError(definition)
+    except (ValueError, KeyError, TypeError, UnicodeDecodeError):
         raise StudyError(str(folder), f"{STUDY_FILE} is damaged; start the study in a new folder") from None
     if digest != study.digest():
         new = study.to_dict()
@@ -160,5 +220,31 @@ def _finished(folder: Path, study: Study) -> set[int]:
         )
     done: set[int] = set()
     for part in sorted((folder / PARTS).glob("*.parquet")):
-        done.update(int(run) for run in pd.read_parquet(part, columns=["run"])["run"])
+        done.update(_part_runs(part, digest, study.run_count))
     return done
+
+
+def _part_runs(part: Path, digest: str, count: int) -> list[int]:
+    """The run indices of a part of the study ``digest``; a damaged or foreign part is refused by name."""
+    import pyarrow.parquet as pq
+
+    fix = "delete it and resume again (its runs will run again)"
+    try:
+        metadata = pq.read_schema(part).metadata or {}
+        runs = [int(run) for run in pq.read_table(part, columns=["run"]).column("run").to_pylist()]
+    except Exception as error:  # pyarrow's errors for a truncated or foreign file are of many kinds
+        raise StudyError(str(part), f"is damaged ({type(error).__name__}: {str(error)[:120]}); {fix}") from None
+    if metadata.get(DIGEST_KEY) != digest.encode():
+        raise StudyError(str(part), f"holds rows of another study (not of {STUDY_FILE}'s definition); {fix}")
+    if any(not 0 <= run < count for run in runs):
+        raise StudyError(str(part), f"holds runs outside 0..{count - 1} of this study; {fix}")
+    return runs
+
+
+def _read_part(part: Path) -> pd.DataFrame:
+    import pandas as pd
+
+    try:
+        return pd.read_parquet(part)
+    except Exception as error:  # damaged since the study checked it
+        raise StudyError(str(part), f"cannot be read ({type(error).__name__}); delete it and resume") from None

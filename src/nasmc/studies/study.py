@@ -25,6 +25,7 @@ controller's µs per call and the run's wall time [s].
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from collections.abc import Callable, Mapping
@@ -127,7 +128,9 @@ def study(
 
     Raises:
         StudyError: A bad definition, or a resume folder of another study.
-        OutputExistsError: ``out`` holds files and neither ``resume`` nor ``force``.
+        OutputExistsError: ``out`` holds a study and neither ``resume`` nor ``force``.
+        OutputError: ``out`` is a file, holds the user's files or cannot be written.
+        OutputBusyError: Another process runs a study in ``out`` right now.
         ClusterError: The scheduler cannot be reached or its workers cannot run nasmc (nothing ran).
     """
     if isinstance(definition, str | Path):
@@ -140,10 +143,11 @@ def study(
         raise StudyError("keep_runs", "needs a study folder (out / --out) to keep the runs in")
     study_worker.check_study(chosen)  # the robot, bodies, gains: before anything is written
     folder = None if out is None else StudyFolder.open(out, chosen, resume=resume, force=force)
-    if runner is not None:
-        return run_study(chosen, runner, folder, keep_runs=keep_runs, progress=progress)
-    with connect(workers, scheduler) as opened:
-        return run_study(chosen, opened, folder, keep_runs=keep_runs, progress=progress)
+    with folder if folder is not None else contextlib.nullcontext():  # holds the folder's claim
+        if runner is not None:
+            return run_study(chosen, runner, folder, keep_runs=keep_runs, progress=progress)
+        with connect(workers, scheduler) as opened:  # a refused cluster releases the claim too
+            return run_study(chosen, opened, folder, keep_runs=keep_runs, progress=progress)
 
 
 def run_study(
@@ -154,7 +158,21 @@ def run_study(
     keep_runs: bool = False,
     progress: str | Callable[[int, int], None] | None = "auto",
 ) -> StudyResult:
-    """Run a validated study's remaining runs on an open runner (see :func:`study`)."""
+    """Run a validated study's remaining runs on an open runner (see :func:`study`).
+
+    The folder's claim is released when this returns or raises.
+    """
+    with folder if folder is not None else contextlib.nullcontext():
+        return _run_study(chosen, runner, folder, keep_runs, progress)
+
+
+def _run_study(
+    chosen: Study,
+    runner: Runner,
+    folder: StudyFolder | None,
+    keep_runs: bool,
+    progress: str | Callable[[int, int], None] | None,
+) -> StudyResult:
     start = time.perf_counter()
     runs = chosen.runs()
     done = set() if folder is None else set(folder.done)

@@ -89,6 +89,15 @@ KEYS = (
 )
 #: Keys of a factor's range table.
 RANGE_KEYS = ("low", "high", "count", "log", "values")
+#: The most runs a study may have (sample points × controllers). Every run's spec is built before
+#: the first batch goes out (some 0.4 kB each) and the table holds a row per run, so a study far
+#: larger than this would allocate gigabytes before running anything; split it into studies with
+#: different seeds instead.
+MAX_RUNS = 1_000_000
+#: The largest study file read [bytes]; a definition is a few lines, never megabytes.
+MAX_FILE_BYTES = 1_000_000
+#: Suffixes of study files, and the format each is read as.
+FILE_FORMATS = {".toml": "TOML", ".json": "JSON"}
 #: Spawn-key word reserved for the design's random numbers (sample points use 0, 1, 2, ...).
 DESIGN_STREAM = 2**31
 
@@ -119,6 +128,15 @@ class Factor:
     def varies(self) -> bool:
         """Whether the factor takes more than one value."""
         return self.levels is None or len(self.levels) > 1
+
+    @property
+    def grid_size(self) -> int:
+        """The number of the factor's values on a grid (without building them)."""
+        if self.levels is not None:
+            return len(self.levels)
+        if self.count is None:
+            raise StudyError(f"factors.{self.name}", "a range on a grid needs count (the number of grid points)")
+        return self.count
 
     def grid(self) -> tuple[Any, ...]:
         """The factor's values on a grid."""
@@ -277,7 +295,7 @@ class Study:
     def run_count(self) -> int:
         """The number of runs."""
         if self.sampling == "grid":
-            return math.prod(len(f.grid()) for f in self.factors) * len(self.controllers)
+            return math.prod(f.grid_size for f in self.factors) * len(self.controllers)
         return int(self.samples) * len(self.controllers)  # type: ignore[arg-type]
 
 
@@ -295,16 +313,7 @@ def load_study(path: str | Path, **overrides: Any) -> Study:
         StudyError: The file is missing, does not parse, or defines an invalid study.
     """
     file = Path(path)
-    if not file.is_file():
-        raise StudyError(str(file), "no such study file; pass a .toml or .json study definition")
-    text = file.read_text(encoding="utf-8")
-    try:
-        if file.suffix.lower() == ".json":
-            data = json.loads(text)
-        else:
-            data = tomllib.loads(text)
-    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as error:
-        raise StudyError(str(file), f"does not parse ({error}); fix the syntax") from None
+    data = _read_definition(file)
     if not isinstance(data, dict):
         raise StudyError(str(file), "must hold one table (TOML) or object (JSON) of study keys")
     for key in ("robot", "gains_file"):
@@ -314,6 +323,37 @@ def load_study(path: str | Path, **overrides: Any) -> Study:
             if not Path(value).is_absolute() and candidate.exists():
                 data[key] = str(candidate)
     return parse_study({**data, **overrides})
+
+
+def _read_definition(file: Path) -> Any:
+    """The parsed content of a study file: TOML or JSON by its suffix, UTF-8 text of bounded size."""
+    kind = FILE_FORMATS.get(file.suffix.lower())
+    if kind is None:
+        raise StudyError(str(file), "a study file ends in .toml or .json (the format it is read as); rename it")
+    if not file.is_file():
+        raise StudyError(str(file), "no such study file; pass a .toml or .json study definition")
+    try:
+        with file.open("rb") as handle:
+            raw = handle.read(MAX_FILE_BYTES + 1)
+    except OSError as error:
+        raise StudyError(str(file), f"cannot be read ({error.strerror or error})") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise StudyError(str(file), f"is over {MAX_FILE_BYTES // 1000} kB; a study definition is a few lines of {kind}")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise StudyError(str(file), f"is not UTF-8 text (byte {error.start}); write the study as {kind} text") from None
+    if not text.strip():
+        raise StudyError(str(file), f"is empty; write the study's keys (at least robot) as {kind}")
+    try:
+        return json.loads(text, parse_constant=_no_constant) if kind == "JSON" else tomllib.loads(text)
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError, ValueError, RecursionError) as error:
+        raise StudyError(str(file), f"does not parse as {kind} ({error}); fix the syntax") from None
+
+
+def _no_constant(name: str) -> Any:
+    """JSON's NaN and Infinity are not JSON (Python reads them); refuse them where they are read."""
+    raise ValueError(f"{name} is not a JSON number; give a finite number")
 
 
 def parse_study(data: Mapping[str, Any] | Study) -> Study:
@@ -328,7 +368,7 @@ def parse_study(data: Mapping[str, Any] | Study) -> Study:
         raise StudyError("study", f"expected a mapping of study keys, got {type(data).__name__}")
     unknown = [key for key in data if key not in KEYS]
     if unknown:
-        raise StudyError(unknown[0], f"unknown study key; use one of {', '.join(KEYS)}")
+        raise StudyError(str(unknown[0]), f"unknown study key{suggest(unknown[0], KEYS)}; use one of {', '.join(KEYS)}")
     robot = data.get("robot")
     if not isinstance(robot, str) or not robot:
         raise StudyError("robot", "required: an example name or a URDF path")
@@ -345,27 +385,59 @@ def parse_study(data: Mapping[str, Any] | Study) -> Study:
         if samples is not None:
             raise StudyError("samples", "only random and lhs sampling take a number of samples; remove it for a grid")
     else:
-        samples = _integer("samples", samples, minimum=1, required=f"{sampling} sampling needs samples (>= 1)")
+        samples = _integer(
+            "samples", samples, minimum=1, maximum=MAX_RUNS, required=f"{sampling} sampling needs samples (>= 1)"
+        )
     gains = _gains(data)
-    return Study(
-        robot=robot,
-        factors=tuple(factors),
-        scenario=kind,
-        derived=_boolean("derived", data.get("derived", False)),
-        duration=_positive("duration", data.get("duration")),
-        control_rate=_positive("control_rate", data.get("control_rate")),
-        controllers=controllers,
-        sampling=sampling,
-        samples=samples,
-        seed=_integer("seed", data.get("seed", 0), minimum=0),
-        gains=gains,
-        name=str(data.get("name", "")),
-        batch_size=_integer("batch_size", data.get("batch_size"), minimum=1),
-        robot_digest=_file_digest(robot),
+    return _bounded(
+        Study(
+            robot=robot,
+            factors=tuple(factors),
+            scenario=kind,
+            derived=_boolean("derived", data.get("derived", False)),
+            duration=_positive("duration", data.get("duration")),
+            control_rate=_positive("control_rate", data.get("control_rate")),
+            controllers=controllers,
+            sampling=sampling,
+            samples=samples,
+            seed=_integer("seed", data.get("seed", 0), minimum=0),
+            gains=gains,
+            name=str(data.get("name", "")),
+            batch_size=_integer("batch_size", data.get("batch_size"), minimum=1),
+            robot_digest=_file_digest(robot),
+        )
     )
 
 
+def _bounded(study: Study) -> Study:
+    """The study, refused if it has more than :data:`MAX_RUNS` runs (counted without building them)."""
+    count = study.run_count
+    if count > MAX_RUNS:
+        where = "factors" if study.sampling == "grid" else "samples"
+        sizes = " × ".join(f"{f.grid_size} {f.name}" for f in study.factors) if study.sampling == "grid" else ""
+        shape = (
+            f"{sizes} × {len(study.controllers)} controllers"
+            if sizes
+            else f"{study.samples} samples × {len(study.controllers)} controllers"
+        )
+        raise StudyError(
+            where,
+            f"{count:,} runs ({shape}) is over the limit of {MAX_RUNS:,} runs per study; "
+            "use fewer grid points or samples, or split it into studies with different seeds",
+        )
+    return study
+
+
 # ---------------------------------------------------------------------------------------- helpers
+def suggest(name: object, choices: Sequence[str]) -> str:
+    """`` (did you mean 'x'?)`` for a name close to one of the choices, else ``""``."""
+    import difflib
+
+    lowered = {choice.lower(): choice for choice in choices}
+    close = difflib.get_close_matches(str(name).lower(), list(lowered), n=1, cutoff=0.6)
+    return f" (did you mean {lowered[close[0]]!r}?)" if close else ""
+
+
 def _flatten(data: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
     """(name, spec) pairs; a nested table that is not a range is a family (``mass_scale.BODY``)."""
     pairs = []
@@ -386,13 +458,15 @@ def _factor(name: str, spec: Any) -> Factor:
         return Factor(name, levels=tuple(levels))
     if member and family in FAMILY_FACTORS:
         if family == "gain_scale" and member not in SCALABLE_GAINS:
-            raise StudyError(key, f"unknown gain {member!r}; gain_scale takes one of {', '.join(SCALABLE_GAINS)}")
+            hint = suggest(member, SCALABLE_GAINS)
+            raise StudyError(key, f"unknown gain {member!r}{hint}; gain_scale takes one of {', '.join(SCALABLE_GAINS)}")
         lower, integer = 0.0, False
     elif name in SCALAR_FACTORS:
         lower, integer = SCALAR_FACTORS[name]
     else:
         known = [*SCALAR_FACTORS, "mass_scale.BODY", "gain_scale.KEY", "controller"]
-        raise StudyError(key, f"unknown factor; use one of {', '.join(known)}")
+        hint = suggest(name, [*SCALAR_FACTORS, "controller", *(f"{f}.{member}" for f in FAMILY_FACTORS if member)])
+        raise StudyError(key, f"unknown factor{hint}; use one of {', '.join(known)}")
     strictly = name == "control_rate" or family in FAMILY_FACTORS
     if isinstance(spec, Mapping):
         extra = [k for k in spec if k not in RANGE_KEYS]
@@ -416,7 +490,7 @@ def _range(key: str, name: str, spec: Mapping[str, Any], lower: float | None, st
     high = _level(key + ".high", name, spec["high"], lower, strictly, integer)
     if not low < high:
         raise StudyError(key, f"empty range: low = {low} must be below high = {high}")
-    count = _integer(key + ".count", spec.get("count"), minimum=1)
+    count = _integer(key + ".count", spec.get("count"), minimum=1, maximum=MAX_RUNS)
     log = _boolean(key + ".log", spec.get("log", False))
     if log and low <= 0:
         raise StudyError(key + ".low", "a log range needs low > 0")
@@ -449,8 +523,9 @@ def _controllers(data: Mapping[str, Any], factors: Sequence[Factor]) -> tuple[st
     if not isinstance(names, list) or not names:
         raise StudyError(key, f"give a non-empty list of controllers from {', '.join(CONTROLLERS)}")
     for name in names:
-        if name not in CONTROLLERS:
-            raise StudyError(key, f"unknown controller {name!r}; use one of {', '.join(CONTROLLERS)}")
+        if not isinstance(name, str) or name not in CONTROLLERS:
+            hint = suggest(name, list(CONTROLLERS))
+            raise StudyError(key, f"unknown controller {name!r}{hint}; use one of {', '.join(CONTROLLERS)}")
     if len(set(names)) != len(names):
         raise StudyError(key, "a controller is listed twice")
     return tuple(names)
@@ -492,13 +567,15 @@ def _positive(key: str, value: Any) -> float | None:
     return float(value)
 
 
-def _integer(key: str, value: Any, *, minimum: int, required: str | None = None) -> Any:
+def _integer(key: str, value: Any, *, minimum: int, maximum: int | None = None, required: str | None = None) -> Any:
     if value is None:
         if required:
             raise StudyError(key, required)
         return None
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise StudyError(key, f"expected a whole number >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise StudyError(key, f"{value:,} is over the limit of {maximum:,} (runs per study)")
     return int(value)
 
 

@@ -30,7 +30,7 @@ from .compare import measure
 from .scenarios import Payload, Scenario
 from .scenarios.loads import tool_placement
 from .single_run import simulate_scenario
-from .study_definition import RunSpec, Study, parse_study
+from .study_definition import RunSpec, Study, parse_study, suggest
 
 #: Base scenarios built in this process, by :func:`base_key` (one per robot and scenario options).
 _BASES: dict[str, Scenario] = {}
@@ -85,7 +85,10 @@ def check_study(study: Study) -> Scenario:
     for factor in study.factors:
         family, _, member = factor.name.partition(".")
         if family == "mass_scale" and member and member not in bodies:
-            raise StudyError(f"factors.{factor.name}", f"unknown body {member!r}; the bodies are {', '.join(bodies)}")
+            hint = suggest(member, bodies)
+            raise StudyError(
+                f"factors.{factor.name}", f"unknown body {member!r}{hint}; the bodies are {', '.join(bodies)}"
+            )
         if family == "gain_scale" and not any(member in _gains(base, study, name) for name in study.controllers):
             raise StudyError(f"factors.{factor.name}", f"none of {', '.join(study.controllers)} has a gain {member}")
         if factor.name in ("vibration_seed", "vibration_level") and not _vibrations(base.disturbance):
