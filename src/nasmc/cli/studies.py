@@ -184,7 +184,6 @@ def _run_monte_carlo(args: argparse.Namespace) -> int:
         mass_spread=args.mass_spread,
         duration=args.duration,
         seed=args.seed,
-        sampler=args.sampler,
         out=args.out,
         force=args.force,
         resume=args.resume,
