@@ -9,6 +9,7 @@ joint or link, and the fix.
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -133,3 +134,62 @@ def test_a_continuous_joint_off_the_arm_is_locked_at_its_angle(tmp_path: Path):
     assert math.isclose(wheel_reduced.rotation[1, 1], math.cos(0.7), abs_tol=1e-12)
     # load_arm locks it (a side branch) by itself and the arm runs.
     run_every_controller(nasmc.load_arm(path))
+
+
+# ------------------------------------------------------------------------------------ broken trees
+def _edited(tmp_path: Path, old: str, new: str, n: int = 3) -> Path:
+    path = arm_urdf(tmp_path / "arm.urdf", n)
+    text = path.read_text(encoding="utf-8")
+    assert old in text
+    path.write_text(text.replace(old, new, 1), encoding="utf-8")
+    return path
+
+
+BROKEN_TREES = {
+    # load_arm read the tree before the checks: AttributeError, ValueError, and an endless walk up a loop.
+    "joint without parent": ('<parent link="base"/>', "", "no <parent link"),
+    "limit not a number": ('<limit lower="-2"', '<limit lower="abc"', 'lower="abc"'),
+    "link with two parents": ('<child link="l1"/>', '<child link="l0"/>', "child of two joints"),
+    "mimic of itself": ("</joint></robot>", '<mimic joint="j2"/></joint></robot>', "loop (j2 → j2)"),
+}
+
+
+@pytest.mark.parametrize("case", BROKEN_TREES.values(), ids=BROKEN_TREES.keys())
+def test_load_arm_checks_the_file_before_reading_its_tree(tmp_path: Path, case: tuple[str, str, str]):
+    old, new, words = case
+    path = _edited(tmp_path, old, new)
+    with pytest.raises(nasmc.URDFError, match=re.escape(words)) as error:
+        nasmc.load_arm(path)
+    assert "arm.urdf" in str(error.value)
+
+
+def test_mimic_joints_in_a_loop_are_refused(tmp_path: Path):
+    path = _edited(tmp_path, "</joint></robot>", '<mimic joint="j1"/></joint></robot>')
+    text = path.read_text(encoding="utf-8").replace('<child link="l1"/>', '<child link="l1"/><mimic joint="j2"/>', 1)
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(nasmc.URDFError, match=r"loop \(j\d → j\d → j\d\)"):
+        nasmc.load_arm(path)
+
+
+def test_a_mimic_of_a_mimic_follows_the_joint_that_moves_them(tmp_path: Path):
+    """j3 follows j2, which follows j1: locked in that order, whatever the file's order."""
+    mimic3 = joint("j3", "l2", "l3").replace("</joint>", '<mimic joint="j2" multiplier="-1" offset="0.05"/></joint>')
+    mimic2 = joint("j2", "l1", "l2").replace("</joint>", '<mimic joint="j1" multiplier="0.5" offset="0.1"/></joint>')
+    path = arm_urdf(tmp_path / "chain.urdf", 2, extra=[link("l2"), link("l3"), mimic3, mimic2])
+    robot = nasmc.Robot.from_urdf(path, locked_joints={"j1": 0.4})
+    assert robot.locked_joints["j2"] == pytest.approx(0.5 * 0.4 + 0.1)
+    assert robot.locked_joints["j3"] == pytest.approx(-(0.5 * 0.4 + 0.1) + 0.05)
+
+
+def test_nothing_moves(tmp_path: Path):
+    """A fixed-only file was told to "pass tip=", which cannot help."""
+    path = tmp_path / "fixed.urdf"
+    path.write_text(
+        '<robot name="statue"><link name="base"/>' + link("l0") + '<joint name="f" type="fixed">'
+        '<parent link="base"/><child link="l0"/></joint></robot>',
+        encoding="utf-8",
+    )
+    for load in (nasmc.load_arm, nasmc.Robot.from_urdf):
+        with pytest.raises(nasmc.ModelError, match="no degree of freedom") as error:
+            load(path)
+        assert "tip=" not in str(error.value)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -139,17 +140,20 @@ class ArmStructure:
 
 
 def read_joints(path: str | Path) -> tuple[str, list[UrdfJoint], list[str]]:
-    """The robot name, the joints and the link names of a URDF.
+    """The robot name, the joints and the link names of a URDF, after :func:`nasmc.model.urdf.check_urdf`.
+
+    The file is checked first (its warnings left to the loader, which checks it again), so that
+    a joint without ``<parent>``, a limit that is not a number or a loop of links is the checks'
+    readable error and not a traceback or an endless walk up the tree.
 
     Raises:
-        URDFError: The file is missing, not a file, or not valid XML (:func:`nasmc.model.urdf.check_urdf`).
+        URDFError, ModelError: What :func:`nasmc.model.urdf.check_urdf` finds.
     """
     path = urdf_file(path)
-    try:
-        root = ET.parse(path).getroot()
-    except (ET.ParseError, OSError):
-        check_urdf(path)  # raises the readable error, with the line
-        raise
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_urdf(path)
+    root = ET.parse(path).getroot()
     joints = []
     for element in root.findall("joint"):
         limit, mimic = element.find("limit"), element.find("mimic")
@@ -205,7 +209,7 @@ def arm_structure(path: str | Path, tip: str | None = None) -> ArmStructure:
         if len(best) > 1:
             raise AmbiguousTipError(path, best)
         if not best:
-            raise ModelError(f"{path}: no moving joint outside the end effector; pass tip= to name the tool")
+            raise _no_arm(path, joints)
         tip = best[0]
     chain = tuple(_path_to(tip, by_child))
     others = [joint.name for joint in joints if joint.moving and joint.name not in chain]
@@ -238,6 +242,17 @@ def mimic_joints(path: str | Path) -> dict[str, tuple[str, float, float]]:
                 f"joint {joint!r} mimics joint {master!r}, which does not exist",
                 fix="correct the <mimic joint=...> name or remove the <mimic>",
             )
+        followed = [joint]
+        while master in table:  # a mimic of a mimic is followed to the joint that moves them all
+            if master in followed:
+                loop = " → ".join([*followed, master])
+                raise URDFError(
+                    path,
+                    f"<mimic> joints follow each other in a loop ({loop})",
+                    fix="one of them must be a real joint: remove its <mimic>",
+                )
+            followed.append(master)
+            master = table[master][0]  # type: ignore[index]
     return table  # type: ignore[return-value]
 
 
@@ -252,7 +267,8 @@ def mimic_positions(mimic: dict[str, tuple[str, float, float]], positions: dict[
         MimicJointError: A mimic joint stays free, or is locked while its master stays free.
     """
     result = dict(positions)
-    for joint, (master, multiplier, offset) in mimic.items():
+    for joint in sorted(mimic, key=lambda name: _mimic_depth(mimic, name)):  # masters before their mimics
+        master, multiplier, offset = mimic[joint]
         if master in result:
             result[joint] = multiplier * result[master] + offset
         elif joint in result:
@@ -293,6 +309,28 @@ def load_arm(
 
 
 # ---------------------------------------------------------------------------------------- helpers
+def _mimic_depth(mimic: dict[str, tuple[str, float, float]], joint: str) -> int:
+    """How many <mimic> joints lie between ``joint`` and the joint that moves it (loops are refused earlier)."""
+    depth = 0
+    while joint in mimic and depth <= len(mimic):
+        joint, depth = mimic[joint][0], depth + 1
+    return depth
+
+
+def _no_arm(path: str | Path, joints: list[UrdfJoint]) -> ModelError:
+    """The error of a tree with no arm joint: nothing moves at all, or only end-effector joints do."""
+    moving = [joint.name for joint in joints if joint.moving]
+    if not moving:
+        return ModelError(
+            f"{path}: no degree of freedom: the URDF has {len(joints)} joint(s), none revolute, continuous or "
+            "prismatic; give the arm's joints one of these types"
+        )
+    return ModelError(
+        f"{path}: every moving joint ({', '.join(moving)}) looks like a gripper or a <mimic> joint; name the tool "
+        "frame with tip= (--tip FRAME) or keep every joint free with unlock_all=True (--unlock-all)"
+    )
+
+
 def _number(element: ET.Element | None, attribute: str, default: float) -> float:
     if element is None or element.get(attribute) is None:
         return default
