@@ -24,6 +24,9 @@ from ..errors import ClusterError
 SCHEDULER_VARIABLE = "NASMC_SCHEDULER"
 #: How long to try to reach a scheduler [s].
 CONNECT_TIMEOUT = 5.0
+#: A LocalCluster has at most this many worker processes per core (more only share the cores, and
+#: ``--workers 1000`` would start a thousand interpreters on a laptop).
+MAX_LOCAL_WORKERS_PER_CORE = 4
 #: How long to wait for a scheduler's first worker [s].
 WORKER_TIMEOUT = 30.0
 #: Dask settings of the LocalCluster nasmc starts. Its workers run one CPU-bound task at a time
@@ -144,8 +147,16 @@ def connect(workers: int | None = None, scheduler: str | None = None) -> Iterato
             nasmc (nothing has run).
     """
     address = scheduler or os.environ.get(SCHEDULER_VARIABLE) or None
-    if workers is not None and workers < 0:
-        raise ClusterError(address or "local", f"--workers {workers}: use 0 (this process) or more")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
+        raise ClusterError(address or "local", f"--workers {workers!r}: use 0 (this process) or more")
+    cores = os.cpu_count() or 1
+    if address is None and workers is not None and workers > MAX_LOCAL_WORKERS_PER_CORE * cores:
+        raise ClusterError(
+            "local",
+            f"--workers {workers}: at most {MAX_LOCAL_WORKERS_PER_CORE * cores} local worker processes on "
+            f"{cores} cores (each is a Python process with nasmc loaded); for more, start a Dask cluster and "
+            "pass --scheduler; nothing ran",
+        )
     if workers == 0 and address is None:
         yield Runner(None, "serial", 1)
         return
