@@ -193,3 +193,28 @@ def test_nothing_moves(tmp_path: Path):
         with pytest.raises(nasmc.ModelError, match="no degree of freedom") as error:
             load(path)
         assert "tip=" not in str(error.value)
+
+
+# --------------------------------------------------------------------------------------- inertias
+def test_an_inertia_the_load_tolerates_does_not_break_the_scenario(tmp_path: Path):
+    """Triangle inequality broken (published URDFs do): loaded with a warning, then every scenario
+    died in with_parameters on the 20 % heavier plant, naming no link."""
+    links = [None, link("l1", 1.0, (0.001, 0, 0, 0.001, 0, 0.1)), None]
+    path = arm_urdf(tmp_path / "triangle.urdf", links=links)
+    with pytest.warns(nasmc.InertiaWarning, match="link 'l1'.*triangle inequality"):
+        robot = nasmc.load_arm(path)
+    run_every_controller(robot)
+    # Another body made inconsistent is still refused, by its joint's name.
+    theta = robot.parameters.reshape(3, 10)
+    theta[2, 4:10] = (0.001, 0, 0.001, 0, 0, 0.1)  # body of j2: Izz > Ixx + Iyy
+    with pytest.raises(nasmc.ParameterError, match="inertial parameters of j2"):
+        robot.with_parameters(theta.reshape(-1))
+
+
+@pytest.mark.parametrize("mass", [1e-3, 1e3], ids=["1 g", "1 t"])
+def test_a_tiny_or_huge_link_among_normal_ones(tmp_path: Path, mass: float):
+    scale = mass  # the same shape, its inertia scaled with its mass
+    links = [None, link("l1", mass, (0.01 * scale, 0, 0, 0.01 * scale, 0, 0.005 * scale)), None]
+    limits = [LIMIT, LIMIT.replace('effort="50"', f'effort="{max(50.0, 5 * mass * 9.81 * 0.3):g}"'), LIMIT]
+    robot = nasmc.load_arm(arm_urdf(tmp_path / "mass.urdf", links=links, limits=limits))
+    run_every_controller(robot)

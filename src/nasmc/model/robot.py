@@ -189,7 +189,10 @@ class Robot:
                 a pseudo-inertia matrix that is not positive semi-definite).
         """
         theta = self._check_array("theta", theta, (self.parameter_count,))
-        _check_physical(theta.reshape(self.body_count, 10), self.body_names)
+        # A body whose URDF inertia already breaks the triangle inequality (loaded with an
+        # InertiaWarning) is not refused again in its plants (scaled, with a payload).
+        tolerated = _inconsistent(self.parameters.reshape(self.body_count, 10))
+        _check_physical(theta.reshape(self.body_count, 10), self.body_names, tolerated)
         model = pin.Model(self._model)
         for body in range(self.body_count):
             model.inertias[body + 1] = _inertia(theta[10 * body : 10 * body + 10])
@@ -530,11 +533,8 @@ def _inertia(parameters: NDArray[np.float64]) -> pin.Inertia:
     return pin.Inertia(0.0, np.zeros(3), rotational)
 
 
-def _check_physical(bodies: NDArray[np.float64], names: Sequence[str]) -> None:
-    """Refuse parameters that no rigid body can have; ``bodies`` holds one body's ten per row."""
-    for mass, name in zip(bodies[:, 0], names, strict=True):
-        if mass < 0:
-            raise ParameterError(f"mass of {name}", float(mass), "a mass must be >= 0")
+def _inconsistent(bodies: NDArray[np.float64]) -> set[int]:
+    """The bodies whose pseudo-inertia matrix is not positive semi-definite (one body's ten per row)."""
     ixx, ixy, iyy, ixz, iyz, izz = bodies[:, 4:10].T
     inertia = np.stack([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]).transpose(2, 0, 1)
     pseudo = np.zeros((bodies.shape[0], 4, 4))
@@ -542,8 +542,19 @@ def _check_physical(bodies: NDArray[np.float64], names: Sequence[str]) -> None:
     pseudo[:, :3, 3] = pseudo[:, 3, :3] = bodies[:, 1:4]
     pseudo[:, 3, 3] = bodies[:, 0]
     scale = np.maximum(np.abs(pseudo).max(axis=(1, 2)), 1e-12)
-    wrong = np.flatnonzero(np.linalg.eigvalsh(pseudo).min(axis=1) < -1e-9 * scale)
-    if wrong.size:
+    return {int(body) for body in np.flatnonzero(np.linalg.eigvalsh(pseudo).min(axis=1) < -1e-9 * scale)}
+
+
+def _check_physical(bodies: NDArray[np.float64], names: Sequence[str], tolerated: Iterable[int] = ()) -> None:
+    """Refuse parameters that no rigid body can have; ``bodies`` holds one body's ten per row.
+
+    ``tolerated`` bodies are not checked for consistency (the URDF's own are already not).
+    """
+    for mass, name in zip(bodies[:, 0], names, strict=True):
+        if mass < 0:
+            raise ParameterError(f"mass of {name}", float(mass), "a mass must be >= 0")
+    wrong = sorted(_inconsistent(bodies) - set(tolerated))
+    if wrong:
         body = int(wrong[0])
         raise ParameterError(
             f"inertial parameters of {names[body]}",
