@@ -6,8 +6,79 @@ import argparse
 import sys
 from typing import Any
 
-from ..errors import StudyError
+from ..errors import ParameterError, StudyError
 from .common import CONTROLLER_NAMES, add_command, json_report
+
+#: Per command, the study keys and function parameters its flags set, so that an error about one
+#: names the flag the user typed (``--plants``) rather than the key it became (``samples``).
+STUDY_FLAGS: dict[str, dict[str, str]] = {
+    "sweep": {
+        "robot": "--robot",
+        "scenario": "--scenario",
+        "duration": "--duration",
+        "control_rate": "--rate",
+        "controllers": "--controllers",
+        "factors.controller": "--controllers",
+        "factors.mass_scale": "--mass",
+        "factors.payload_mass": "--payload",
+        "factors.vibration_seed": "--vibration-seeds",
+        "samples": "--samples",
+        "seed": "--seed",
+        "batch_size": "--batch-size",
+    },
+    "monte-carlo": {"samples": "--samples", "factors.mass_scale": "--mass-spread", "mass_spread": "--mass-spread"},
+    "min-rate": {
+        "robot": "--robot",
+        "controllers": "--controller",
+        "samples": "--plants",
+        "plants": "--plants",
+        "gains": "--gains",
+        "gains_file": "--gains",
+        "low": "--low",
+        "high": "--high",
+        "tolerance": "--tolerance",
+    },
+    "robustness-map": {
+        "robot": "--robot",
+        "controllers": "--controllers",
+        "factors.mass_scale": "--mass",
+        "factors.payload_mass": "--payload",
+        "factors.vibration_seed": "--seeds",
+        "control_rate": "--rate",
+    },
+    "tune": {"robot": "--robot", "controller": "--controller", "controllers": "--controller", "control_rate": "--rate"},
+}
+
+
+def naming_flags(run: Any) -> Any:
+    """``run`` with its StudyError and ParameterError about a key its flags set renamed to that flag."""
+
+    def wrapped(args: argparse.Namespace) -> int:
+        try:
+            return run(args)
+        except (StudyError, ParameterError) as error:
+            renamed = _as_flag(error, args)
+            if renamed is error:
+                raise
+            raise renamed from None
+
+    return wrapped
+
+
+def _as_flag(error: StudyError | ParameterError, args: argparse.Namespace) -> Exception:
+    if args.command == "sweep" and getattr(args, "study", None) is not None:
+        return error  # the keys are the study file's
+    flags = STUDY_FLAGS.get(args.command, {})
+    key = error.key if isinstance(error, StudyError) else error.argument
+    matches = [name for name in flags if key == name or key.startswith(name + ".")]
+    if not matches:
+        return error
+    name = max(matches, key=len)
+    rest = key[len(name) + 1 :]
+    flag = flags[name] + (f" ({rest})" if rest else "")
+    if isinstance(error, ParameterError):
+        return ParameterError(flag, error.value, error.problem)
+    return StudyError(flag, str(error)[len(key) + 2 :])
 
 
 def add_cluster_arguments(parser: argparse.ArgumentParser) -> None:
@@ -397,33 +468,33 @@ def register(commands: argparse._SubParsersAction) -> None:
         "sweep",
         "run a study (factors over a scenario, grid or sampled) on Dask; one table row per run",
         _add_sweep,
-        _run_sweep,
+        naming_flags(_run_sweep),
     )
     add_command(
         commands,
         "monte-carlo",
         "the paper's study over vibration seeds and ±30 %% mass: Table 2's spread beside the paper's run",
         _add_monte_carlo,
-        _run_monte_carlo,
+        naming_flags(_run_monte_carlo),
     )
     add_command(
         commands,
         "min-rate",
         "the lowest control rate at which a controller with fixed gains stays stable (bisection)",
         _add_min_rate,
-        _run_min_rate,
+        naming_flags(_run_min_rate),
     )
     add_command(
         commands,
         "robustness-map",
         "worst tracking error over mass error × payload, per controller (heat map)",
         _add_robustness_map,
-        _run_robustness_map,
+        naming_flags(_run_robustness_map),
     )
     add_command(
         commands,
         "tune",
         "tune a controller's gains for robustness with Optuna on Dask; writes gains.json",
         _add_tune,
-        _run_tune,
+        naming_flags(_run_tune),
     )

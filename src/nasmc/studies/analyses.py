@@ -183,6 +183,7 @@ def min_rate(
         ``{"command", "robot", "controller", "min_rate_hz", "unstable_below_hz", "design_rate_hz",
         "gains", "probes": [{"rate_hz", "stable", "diverged", "worst_err_deg"}], ...}``.
     """
+    _check_rates(low, high, tolerance, mass_spread)
     base = parse_study({"robot": robot, "duration": duration, "controllers": [controller]})
     scenario = base_scenario(base)
     design = scenario.control_rate
@@ -206,6 +207,19 @@ def min_rate(
         top = float(high or design)
         stable, unstable = bisect_rate(probe, float(low or top / 64.0), top, tolerance, floor=20.0 / duration)
     return _rate_report(robot, controller, design, used, probes, stable, unstable)
+
+
+def _check_rates(low: float | None, high: float | None, tolerance: float, mass_spread: float) -> None:
+    """Refuse a bracket, tolerance or spread the bisection cannot use (before anything runs)."""
+    for name, value in (("low", low), ("high", high)):
+        if value is not None and not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            raise ParameterError(name, value, "a control rate is a positive finite number [Hz]")
+    if low is not None and high is not None and not low < high:
+        raise ParameterError("low", low, f"must be below high = {high:g} Hz (the bisection's bracket)")
+    if not (isinstance(tolerance, int | float) and math.isfinite(tolerance) and tolerance > 0):
+        raise ParameterError("tolerance", tolerance, "use a positive relative width, e.g. 0.05")
+    if not (isinstance(mass_spread, int | float) and 0 <= mass_spread < 1):
+        raise ParameterError("mass_spread", mass_spread, "use a fraction in [0, 1), e.g. 0.3 for ±30 %")
 
 
 def bisect_rate(
