@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Any
 
-from ..errors import ParameterError, StudyError
+from ..errors import Interrupted, ParameterError, StudyError
 from .common import CONTROLLER_NAMES, add_command, json_report
 
 #: Per command, the study keys and function parameters its flags set, so that an error about one
@@ -173,15 +173,33 @@ def _run_sweep(args: argparse.Namespace) -> int:
             keep_runs=args.keep_runs,
             progress=None if args.json else "auto",
         )
-    except KeyboardInterrupt:
-        print(f"nasmc sweep: interrupted; finished batches are in {out}; continue with --resume {out}", file=sys.stderr)
-        return 130
+    except (KeyboardInterrupt, Interrupted) as stopped:
+        return interrupted_study("nasmc sweep", out, stopped, f"--resume {out}")
     if args.json:
         summary = result.summary()
         print(json_report(args, summary.pop("robot"), summary.pop("scenario"), **summary))
         return 0
     print(format_summary(result))
     return 0
+
+
+def interrupted_study(label: str, out: Any, stopped: BaseException, resume: str) -> int:
+    """The one line of a study ended by a signal, and its exit status (128 + the signal's number).
+
+    The rows of the finished batches stay in the folder (that is the point of a study folder), so
+    the line says where they are and how to continue, where :mod:`nasmc.cli.process` would say that
+    unfinished outputs were removed.
+    """
+    import signal
+    from pathlib import Path
+
+    number = stopped.signal_number if isinstance(stopped, Interrupted) else int(signal.SIGINT)
+    name = signal.Signals(number).name
+    parts = Path(out) / "parts"
+    kept = parts.is_dir() and any(parts.glob("*.parquet"))
+    where = f"; the finished batches are in {out}, continue with {resume}" if kept else "; nothing was written"
+    print(f"{label}: interrupted ({name}){where}", file=sys.stderr)
+    return 128 + number
 
 
 def format_summary(result: Any) -> str:
@@ -246,11 +264,10 @@ def _add_monte_carlo(parser: argparse.ArgumentParser) -> None:
     add_cluster_arguments(parser)
 
 
-def _run_monte_carlo(args: argparse.Namespace) -> int:
+def _paper_monte_carlo(args: argparse.Namespace) -> dict[str, Any]:
     from ..studies import analyses
 
-    target = _figure_target(args, f"{args.out}/monte_carlo.png")
-    report = analyses.paper_monte_carlo(
+    return analyses.paper_monte_carlo(
         args.samples,
         mass_spread=args.mass_spread,
         duration=args.duration,
@@ -262,6 +279,16 @@ def _run_monte_carlo(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         progress=None if args.json else "auto",
     )
+
+
+def _run_monte_carlo(args: argparse.Namespace) -> int:
+    from ..studies import analyses
+
+    target = _figure_target(args, f"{args.out}/monte_carlo.png")
+    try:
+        report = _paper_monte_carlo(args)
+    except (KeyboardInterrupt, Interrupted) as stopped:
+        return interrupted_study("nasmc monte-carlo", args.out, stopped, f"--resume --out {args.out}")
     report["figure"] = _save(analyses.plot_paper_monte_carlo(report), target)
     lines = [
         f"The paper's study over {report['runs']} plants (mass ±{100 * args.mass_spread:g} %, vibration seeds), "
@@ -360,13 +387,10 @@ def _add_robustness_map(parser: argparse.ArgumentParser) -> None:
     add_cluster_arguments(parser)
 
 
-def _run_robustness_map(args: argparse.Namespace) -> int:
+def _robustness_map(args: argparse.Namespace, out: str, controllers: list[str] | None) -> dict[str, Any]:
     from ..studies import analyses
 
-    out = args.out or f"robustness_map_{args.robot.replace('/', '_')}"
-    target = _figure_target(args, f"{out}/robustness_map.png")
-    controllers = [name.strip() for name in args.controllers.split(",")] if args.controllers else None
-    report = analyses.robustness_map(
+    return analyses.robustness_map(
         args.robot,
         controllers,
         mass=_triple(args.mass, "--mass"),
@@ -381,6 +405,18 @@ def _run_robustness_map(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         progress=None if args.json else "auto",
     )
+
+
+def _run_robustness_map(args: argparse.Namespace) -> int:
+    from ..studies import analyses
+
+    out = args.out or f"robustness_map_{args.robot.replace('/', '_')}"
+    target = _figure_target(args, f"{out}/robustness_map.png")
+    controllers = [name.strip() for name in args.controllers.split(",")] if args.controllers else None
+    try:
+        report = _robustness_map(args, out, controllers)
+    except (KeyboardInterrupt, Interrupted) as stopped:
+        return interrupted_study("nasmc robustness-map", out, stopped, f"--resume --out {out}")
     report["figure"] = _save(analyses.plot_robustness_map(report), target)
     lines = [f"Worst max |Δq| [deg] on {args.robot} ({report['runs']} runs); rows: mass scale, columns: payload [kg]"]
     header = f"{'':8s}" + "".join(f"{p:>9.3g}" for p in report["payload_kg"])

@@ -1,0 +1,471 @@
+"""Adversarial: studies (sweep, tune, min-rate, the robustness map, the Monte Carlo) given bad input.
+
+A study file that is not TOML or JSON, a definition with a typo, a study too large to hold, a
+folder that is a file or a user's, a damaged or foreign Parquet part, two studies in one folder at
+once, Ctrl-C in the middle, a scheduler address where something else listens, a silly number of
+workers, a report with diverged runs as JSON: each is refused in one line naming what is wrong, or
+handled so that the table stays complete and right.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import socket
+import subprocess
+import threading
+import time
+import tracemalloc
+from collections.abc import Iterator
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from adversarial import ENVIRONMENT, assert_interrupted, assert_no_leftovers, assert_refused, command, in_process
+from nasmc.common.output import OutputBusyError
+from nasmc.errors import ClusterError, OutputError, OutputExistsError, StudyError
+from nasmc.studies import cluster
+from nasmc.studies.storage import StudyFolder
+from nasmc.studies.study import study
+from nasmc.studies.study_definition import MAX_RUNS, load_study, parse_study
+from nasmc.studies.study_worker import TIMING_COLUMNS
+
+#: A tiny study: 4 Latin-hypercube plants of the two-link arm, 0.2 s at 2 kHz, one run per batch.
+TINY = {
+    "robot": "two_link",
+    "duration": 0.2,
+    "control_rate": 2000.0,
+    "controllers": ["pd_gravity"],
+    "sampling": "lhs",
+    "samples": 4,
+    "seed": 5,
+    "batch_size": 1,
+    "factors": {"mass_scale": {"low": 0.7, "high": 1.3}, "vibration_seed": "spawn"},
+}
+SWEEP = ("sweep", "--robot", "two_link", "--duration", "0.2", "--rate", "2000", "--mass", "0.7:1.3", "--samples", "2")
+
+
+def comparable(table: pd.DataFrame) -> pd.DataFrame:
+    return table.drop(columns=list(TIMING_COLUMNS)).reset_index(drop=True)
+
+
+# ------------------------------------------------------------------------------ study files
+@pytest.mark.parametrize(
+    ("name", "content", "fragment"),
+    [
+        ("binary.toml", b"\x00\x01\xff\xfe garbage", "not UTF-8"),
+        ("empty.toml", b"", "is empty"),
+        ("blank.json", b"  \n\t\n", "is empty"),
+        ("broken.toml", b"robot = [two_link", "does not parse as TOML"),
+        ("broken.json", b'{"robot": "two_link"', "does not parse as JSON"),
+        ("nan.json", b'{"robot": "two_link", "factors": {"mass_scale": {"low": NaN, "high": 1}}}', "NaN"),
+        ("list.json", b"[1, 2, 3]", "one table"),
+        ("study.txt", b'robot = "two_link"', "ends in .toml or .json"),
+        ("study", b'robot = "two_link"', "ends in .toml or .json"),
+        ("huge.toml", b"# " + b"x" * 2_000_000, "over 1000 kB"),
+        ("deep.json", b"[" * 100_000 + b"]" * 100_000, "does not parse as JSON"),
+    ],
+)
+def test_a_study_file_that_is_not_a_study_is_refused_naming_it(tmp_path, name, content, fragment) -> None:
+    file = tmp_path / name
+    file.write_bytes(content)
+    with pytest.raises(StudyError, match=fragment) as raised:
+        load_study(file)
+    assert str(file) in str(raised.value)
+
+
+def test_a_binary_study_file_is_one_line_on_the_command_line(tmp_path, capsys) -> None:
+    (tmp_path / "binary.toml").write_bytes(b"\x89PNG\r\n\x1a\n\x00\x00")
+    status, _, err = in_process(capsys, "sweep", str(tmp_path / "binary.toml"), "--workers", "0")
+    assert_refused(status, err, "binary.toml", "not UTF-8")
+    assert not (tmp_path / "sweep_two_link").exists()
+
+
+# ------------------------------------------------------------------------------ definitions
+@pytest.mark.parametrize(
+    ("change", "key", "suggestion"),
+    [
+        ({"sampels": 3}, "sampels", "samples"),
+        ({"factors": {"mass_scal": [1.0]}}, "factors.mass_scal", "mass_scale"),
+        ({"factors": {"payload_mas": [1.0]}}, "factors.payload_mas", "payload_mass"),
+        ({"factors": {"gain_scale": {"k1": [1.0, 2.0]}}}, "factors.gain_scale.k1", "K1"),
+        ({"controllers": ["adaptiv_sliding_mode"]}, "controllers", "adaptive_sliding_mode"),
+        ({"factors": {"mass_scale": {"jiont1": [0.9]}}}, "factors.mass_scale.jiont1", "joint1"),
+    ],
+)
+def test_a_typo_is_refused_with_the_name_it_was_meant_to_be(change, key, suggestion) -> None:
+    with pytest.raises(StudyError, match=f"did you mean '{suggestion}'") as raised:
+        study({**TINY, **change}, workers=0, progress=None)
+    assert raised.value.key == key
+
+
+@pytest.mark.parametrize(
+    ("change", "key"),
+    [
+        ({"samples": "10"}, "samples"),
+        ({"samples": 2.5}, "samples"),
+        ({"samples": True}, "samples"),
+        ({"samples": -3}, "samples"),
+        ({"seed": -1}, "seed"),
+        ({"duration": float("nan")}, "duration"),
+        ({"duration": float("inf")}, "duration"),
+        ({"duration": 0}, "duration"),
+        ({"control_rate": -5.0}, "control_rate"),
+        ({"factors": {"mass_scale": {"low": [0.7], "high": 1.3}}}, "factors.mass_scale.low"),
+        ({"factors": {"mass_scale": {"low": float("nan"), "high": 1.3}}}, "factors.mass_scale.low"),
+        ({"factors": {"mass_scale": {"low": 0.7, "high": float("inf")}}}, "factors.mass_scale.high"),
+        ({"factors": {"mass_scale": {"low": -0.7, "high": 1.3}}}, "factors.mass_scale.low"),
+        ({"factors": {"mass_scale": {"low": 1.3, "high": 0.7}}}, "factors.mass_scale"),
+        ({"factors": {"mass_scale": 0.0}}, "factors.mass_scale"),
+        ({"factors": {"control_rate": [0.0]}}, "factors.control_rate"),
+        ({"factors": {"vibration_seed": "sometimes"}}, "factors.vibration_seed"),
+        ({"factors": [1, 2]}, "factors"),
+        ({"controllers": 5}, "controllers"),
+        ({"controllers": [{"name": "pd_gravity"}]}, "controllers"),
+        ({"gains": {"pd_gravity": [1, 2]}}, "gains.pd_gravity"),
+        ({"gains": {"pd_gravity": {"Kp": [float("nan"), 1.0]}}}, "gains.pd_gravity"),
+        ({"gains": {"pd_gravity": {"Kp": [-400.0, -300.0]}}}, "gains.pd_gravity"),
+        ({"gains": {"pd_gravity": {"Kq": [1.0, 1.0]}}}, "gains.pd_gravity"),
+        ({"batch_size": 0}, "batch_size"),
+    ],
+)
+def test_a_value_of_the_wrong_type_or_range_is_refused_by_its_key(tmp_path, change, key) -> None:
+    with pytest.raises(StudyError) as raised:
+        study({**TINY, **change}, tmp_path / "out", workers=0, progress=None)
+    assert raised.value.key == key, str(raised.value)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("change", "key"),
+    [
+        ({"samples": 10**9}, "samples"),
+        ({"samples": MAX_RUNS, "controllers": ["pd_gravity", "slotine_li"]}, "samples"),
+        (
+            {
+                "sampling": "grid",
+                "samples": None,
+                "factors": {
+                    "mass_scale": {"low": 0.5, "high": 1.5, "count": 100_000},
+                    "payload_mass": {"low": 0.0, "high": 1.0, "count": 100_000},
+                },
+            },
+            "factors",
+        ),
+        (
+            {
+                "sampling": "grid",
+                "samples": None,
+                "factors": {"mass_scale": {"low": 0.5, "high": 1.5, "count": 10**12}},
+            },
+            "factors.mass_scale.count",
+        ),
+    ],
+)
+def test_a_study_too_large_to_hold_is_refused_before_allocating(change, key) -> None:
+    definition = {key_: value for key_, value in {**TINY, **change}.items() if value is not None}
+    tracemalloc.start()
+    try:
+        with pytest.raises(StudyError, match="over the limit") as raised:
+            parse_study(definition)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert raised.value.key == key
+    assert peak < 20_000_000, f"{peak / 1e6:.0f} MB allocated to refuse it"
+
+
+def test_a_factor_for_a_body_the_arm_has_not_is_refused_naming_the_bodies() -> None:
+    with pytest.raises(StudyError, match="the bodies are joint1, joint2") as raised:
+        study({**TINY, "factors": {"mass_scale": {"wrist": [1.1]}}}, workers=0, progress=None)
+    assert raised.value.key == "factors.mass_scale.wrist"
+
+
+# ------------------------------------------------------------------------------ the study folder
+def test_out_pointing_at_a_file_is_refused_and_the_file_kept(tmp_path) -> None:
+    file = tmp_path / "notes.txt"
+    file.write_text("mine")
+    with pytest.raises(OutputError, match="not a folder"):
+        study(TINY, file, workers=0, progress=None, force=True)
+    assert file.read_text() == "mine"
+
+
+def test_a_folder_of_user_files_is_never_started_in_even_with_force(tmp_path) -> None:
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / "thesis.tex").write_text("mine")
+    for force in (False, True):
+        with pytest.raises(OutputError, match=r"thesis\.tex"):
+            study(TINY, folder, workers=0, progress=None, force=force)
+    assert os.listdir(folder) == ["thesis.tex"]
+    assert_no_leftovers(tmp_path)
+
+
+def test_an_unwritable_place_is_refused_before_anything_runs(capsys) -> None:
+    status, _, err = in_process(capsys, *SWEEP, "--workers", "0", "--out", "/proc/nasmc-study")
+    assert_refused(status, err, "/proc/nasmc-study", "virtual filesystem")
+
+
+def test_an_earlier_study_is_kept_without_force_and_replaced_with_it(tmp_path) -> None:
+    first = study(TINY, tmp_path / "s", workers=0, progress=None).table
+    with pytest.raises(OutputExistsError):
+        study({**TINY, "seed": 6}, tmp_path / "s", workers=0, progress=None)
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "s" / "results.parquet"), first)
+    other = study({**TINY, "seed": 6}, tmp_path / "s", workers=0, progress=None, force=True).table
+    assert len(os.listdir(tmp_path / "s" / "parts")) == 4
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "s" / "results.parquet"), other)
+
+
+# ------------------------------------------------------------------------------ resume
+@pytest.fixture
+def finished(tmp_path) -> tuple[Path, pd.DataFrame]:
+    """A finished TINY study in tmp_path/done, and its table."""
+    return tmp_path / "done", study(TINY, tmp_path / "done", workers=0, progress=None).table
+
+
+def _first_part(folder: Path) -> Path:
+    return sorted((folder / "parts").glob("*.parquet"))[0]
+
+
+def test_resume_refuses_a_truncated_part_by_name(finished) -> None:
+    folder, _ = finished
+    part = _first_part(folder)
+    part.write_bytes(part.read_bytes()[:100])
+    with pytest.raises(StudyError, match="is damaged") as raised:
+        study(TINY, folder, workers=0, progress=None, resume=True)
+    assert raised.value.key == str(part)
+
+
+def test_resume_refuses_a_part_of_another_study_instead_of_mixing_its_rows(tmp_path, finished) -> None:
+    folder, _ = finished
+    other = study({**TINY, "duration": 0.3}, tmp_path / "other", workers=0, progress=None)
+    assert len(other.table) == 4
+    target = _first_part(folder)
+    target.write_bytes(_first_part(tmp_path / "other").read_bytes())  # same name, another study's rows
+    with pytest.raises(StudyError, match="another study") as raised:
+        study(TINY, folder, workers=0, progress=None, resume=True)
+    assert raised.value.key == str(target)
+
+
+def test_resume_refuses_a_folder_without_or_with_a_damaged_study_json(tmp_path, finished) -> None:
+    folder, _ = finished
+    (folder / "study.json").write_text('{"digest": 5')
+    with pytest.raises(StudyError, match="damaged"):
+        study(TINY, folder, workers=0, progress=None, resume=True)
+    (folder / "study.json").unlink()
+    with pytest.raises(StudyError, match=r"study\.json is missing"):
+        study(TINY, folder, workers=0, progress=None, resume=True)
+    with pytest.raises(StudyError, match=r"study\.json is missing"):
+        study(TINY, tmp_path / "nowhere", workers=0, progress=None, resume=True)
+    assert not (tmp_path / "nowhere").exists()
+
+
+def test_a_missing_part_is_run_again_on_resume_and_the_table_is_unchanged(finished) -> None:
+    folder, table = finished
+    _first_part(folder).unlink()
+    (folder / "results.parquet").unlink()
+    resumed = study(TINY, folder, workers=0, progress=None, resume=True)
+    assert resumed.runs_done == 1
+    pd.testing.assert_frame_equal(comparable(resumed.table), comparable(table), check_exact=True)
+
+
+def test_two_studies_in_one_folder_at_once_do_not_mix(tmp_path) -> None:
+    """While a study holds its folder, another one (resume or force) stops at once, nothing written."""
+    chosen = parse_study(TINY)
+    with StudyFolder.open(tmp_path / "s", chosen) as folder:
+        folder.start()
+        for options in ({"resume": True}, {"force": True}):
+            with pytest.raises(OutputBusyError, match="another nasmc process"):
+                study(TINY, tmp_path / "s", workers=0, progress=None, **options)
+        assert os.listdir(tmp_path / "s" / "parts") == []
+    assert len(study(TINY, tmp_path / "s", workers=0, progress=None, resume=True).table) == 4
+
+
+def test_ctrl_c_in_the_middle_then_resume_gives_the_uninterrupted_table(tmp_path) -> None:
+    """A real SIGINT to a sweep process; while it runs, a second study on its folder is refused."""
+    definition = {**TINY, "duration": 0.5, "control_rate": 10000.0, "samples": 60}
+    (tmp_path / "study.json").write_text(json.dumps(definition))
+    folder = tmp_path / "s"
+    arguments = ("sweep", str(tmp_path / "study.json"), "--workers", "0", "--out", str(folder))
+    process = subprocess.Popen(command(*arguments), stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENVIRONMENT)
+    try:
+        deadline = time.monotonic() + 60
+        while len(list((folder / "parts").glob("*.parquet"))) < 2 and time.monotonic() < deadline:
+            assert process.poll() is None, process.communicate()
+            time.sleep(0.02)
+        with pytest.raises(OutputBusyError):
+            study(definition, folder, workers=0, progress=None, resume=True)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert_interrupted(process.returncode, err.decode(), signal.SIGINT)
+    parts = list((folder / "parts").glob("*.parquet"))
+    assert 2 <= len(parts) < 60 and not (folder / "results.parquet").exists()
+    assert_no_leftovers(tmp_path)
+    resumed = study(definition, folder, workers=0, progress=None, resume=True)
+    assert resumed.runs_done == 60 - len(parts)
+    whole = study(definition, workers=0, progress=None)
+    pd.testing.assert_frame_equal(comparable(resumed.table), comparable(whole.table), check_exact=True)
+
+
+# ------------------------------------------------------------------------------ the cluster
+@pytest.fixture
+def quick_connect(monkeypatch) -> None:
+    monkeypatch.setattr(cluster, "CONNECT_TIMEOUT", 0.5)
+
+
+@contextlib.contextmanager
+def http_server() -> Iterator[int]:
+    """An HTTP server on a free loopback port (it waits for a request line, as Dask waits for a handshake)."""
+    from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
+
+    server = ThreadingHTTPServer(("127.0.0.1", 0), SimpleHTTPRequestHandler)
+    server.daemon_threads = True
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield server.server_address[1]
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
+@contextlib.contextmanager
+def chatty_server() -> Iterator[int]:
+    """A server that answers every connection at once with an HTTP error page and hangs up."""
+    listener = socket.create_server(("127.0.0.1", 0))
+    listener.settimeout(0.2)
+    stop = threading.Event()
+
+    def serve() -> None:
+        while not stop.is_set():
+            try:
+                connection, _ = listener.accept()
+            except OSError:
+                continue
+            with connection:
+                connection.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    try:
+        yield listener.getsockname()[1]
+    finally:
+        stop.set()
+        thread.join()
+        listener.close()
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@pytest.mark.parametrize("server", ["http", "chatty", "nothing"])
+def test_a_scheduler_address_where_no_scheduler_listens_is_one_line_fast(tmp_path, quick_connect, server) -> None:
+    opened = {"http": http_server, "chatty": chatty_server}.get(server)
+    with opened() if opened else contextlib.nullcontext(_free_port()) as port:
+        address = f"tcp://127.0.0.1:{port}"
+        start = time.monotonic()
+        with pytest.raises(ClusterError, match="nothing ran") as raised:
+            study(TINY, tmp_path / "s", scheduler=address, progress=None)
+        waited = time.monotonic() - start
+    assert address in str(raised.value)
+    assert waited < 10 * cluster.CONNECT_TIMEOUT + 5, f"{waited:.1f} s before the error"
+    assert not (tmp_path / "s").exists()
+    assert_no_leftovers(tmp_path)
+
+
+@pytest.mark.parametrize("address", ["garbage", "http://127.0.0.1:8786", "tcp://no-such-host.invalid:8786"])
+def test_a_malformed_or_unknown_scheduler_address_is_refused(tmp_path, quick_connect, address) -> None:
+    with pytest.raises(ClusterError, match="cannot be reached") as raised:
+        study(TINY, tmp_path / "s", scheduler=address, progress=None)
+    assert address in str(raised.value) and "nothing ran" in str(raised.value)
+
+
+def test_a_scheduler_of_an_http_server_is_one_line_on_the_command_line(tmp_path, capsys, monkeypatch) -> None:
+    monkeypatch.setattr(cluster, "CONNECT_TIMEOUT", 0.5)
+    with http_server() as port:
+        address = f"tcp://127.0.0.1:{port}"
+        status, _, err = in_process(capsys, *SWEEP, "--scheduler", address, "--out", str(tmp_path / "s"))
+    assert_refused(status, err, address, "did not answer as a Dask scheduler", "nothing ran")
+
+
+@pytest.mark.parametrize(("workers", "fragment"), [(-1, "use 0"), (1000, "at most"), ("2", "use 0"), (True, "use 0")])
+def test_a_silly_number_of_workers_is_refused_before_any_process_starts(tmp_path, workers, fragment) -> None:
+    with pytest.raises(ClusterError, match=fragment):
+        study(TINY, tmp_path / "s", workers=workers, progress=None)
+    assert not (tmp_path / "s").exists()
+
+
+# ------------------------------------------------------------------------------ command-line flags
+@pytest.mark.parametrize(
+    ("arguments", "fragments"),
+    [
+        (("min-rate", "--robot", "two_link", "--plants", "0"), ("--plants",)),
+        (("min-rate", "--robot", "two_link", "--controller", "pid"), ("--controller", "'pid'")),
+        (("min-rate", "--robot", "two_link", "--low", "100", "--high", "10"), ("--low", "below")),
+        (("robustness-map", "--robot", "two_link", "--mass", "1.5:0.5:3"), ("--mass", "empty range")),
+        (("robustness-map", "--robot", "two_link", "--mass", "0.5:1.5:0"), ("--mass (count)",)),
+        (("robustness-map", "--robot", "two_link", "--seeds", "0"), ("--seeds",)),
+        (("robustness-map", "--robot", "two_link", "--controllers", "sliding"), ("--controllers", "sliding_mode")),
+        (("monte-carlo", "--samples", "1000000000"), ("--samples", "over the limit")),
+        (("monte-carlo", "--mass-spread", "nan"), ("--mass-spread",)),
+        (("sweep", "--robot", "two_link", "--mass", "nan:1"), ("--mass (low)", "finite")),
+        (("sweep", "--robot", "two_link", "--mass", "1.3:0.7"), ("--mass", "empty range")),
+        (("sweep", "--robot", "two_link", "--controllers", "pd"), ("--controllers",)),
+        (("sweep", "--robot", "two_link", "--samples", "0"), ("--samples",)),
+    ],
+)
+def test_analysis_flags_are_refused_by_the_flag_typed(tmp_path, capsys, arguments, fragments) -> None:
+    out = ("--out", str(tmp_path / "s")) if arguments[0] in ("sweep", "monte-carlo", "robustness-map") else ()
+    figure = ("--figure", str(tmp_path / "f.png")) if arguments[0] != "sweep" else ()
+    status, _, err = in_process(capsys, *arguments, *out, *figure, "--workers", "0")
+    assert_refused(status, err, *fragments)
+    assert not (tmp_path / "s").exists() and not (tmp_path / "f.png").exists()
+
+
+def test_gains_of_another_robot_or_not_json_name_the_gains_flag(tmp_path, capsys) -> None:
+    wrong = tmp_path / "ur5.json"
+    wrong.write_text(json.dumps({"controller": "adaptive_sliding_mode", "robot": "ur5", "gains": {"K1": [1.0] * 6}}))
+    broken = tmp_path / "broken.json"
+    broken.write_bytes(b"\xff\x00 not json")
+    base = ("min-rate", "--robot", "two_link", "--workers", "0", "--figure", str(tmp_path / "f.png"))
+    status, _, err = in_process(capsys, *base, "--gains", str(wrong))
+    assert_refused(status, err, "--gains", "K1", "(2,)")
+    status, _, err = in_process(capsys, *base, "--gains", str(broken))
+    assert_refused(status, err, "--gains", "not JSON")
+
+
+# ------------------------------------------------------------------------------ JSON reports
+def test_a_tune_whose_every_trial_diverges_prints_strict_json(tmp_path, capsys) -> None:
+    """At 150 Hz the paper's gains diverge on every plant: every cost is infinite, no gains file is written."""
+    arguments = ("tune", "--robot", "two_link", "--trials", "2", "--plants", "1", "--held-out", "1")
+    options = ("--duration", "0.3", "--rate", "150", "--workers", "0", "--out", str(tmp_path / "g.json"), "--json")
+    status, out, err = in_process(capsys, *arguments, *options)
+    assert status == 0, err
+
+    def refuse(constant: str) -> None:
+        raise AssertionError(f"bare {constant} in the JSON")
+
+    report = json.loads(out, parse_constant=refuse)
+    assert report["command"] == "tune" and report["nasmc_version"]
+    assert report["feasible_trials"] == 0 and report["file"] is None
+    assert report["held_out"]["derived"]["diverged"] == 1
+    assert report["held_out"]["derived"]["cost"] is None
+    assert not (tmp_path / "g.json").exists()
+
+
+def test_finite_json_replaces_every_non_finite_number() -> None:
+    import numpy as np
+
+    from nasmc.cli.common import finite_json
+
+    value = {"a": float("nan"), "b": [1.0, float("inf"), {"c": np.float64("-inf")}], "d": np.array([np.nan, 2.0])}
+    assert finite_json(value) == {"a": None, "b": [1.0, None, {"c": None}], "d": [None, 2.0]}
+    json.dumps(finite_json(value), allow_nan=False)
