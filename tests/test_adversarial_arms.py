@@ -218,3 +218,60 @@ def test_a_tiny_or_huge_link_among_normal_ones(tmp_path: Path, mass: float):
     limits = [LIMIT, LIMIT.replace('effort="50"', f'effort="{max(50.0, 5 * mass * 9.81 * 0.3):g}"'), LIMIT]
     robot = nasmc.load_arm(arm_urdf(tmp_path / "mass.urdf", links=links, limits=limits))
     run_every_controller(robot)
+
+
+# ----------------------------------------------------------------------------------- units, the CLI
+def _slide_arm(tmp_path: Path) -> Path:
+    """A non-ASCII arm with a prismatic joint between two revolute ones."""
+    slide = 'lower="0" upper="0.3" effort="200" velocity="0.5"'
+    return arm_urdf(
+        tmp_path / "bras_télescopique.urdf",
+        kinds=["revolute", "prismatic", "revolute"],
+        axes=["0 1 0", "0 0 1", "0 1 0"],
+        limits=[LIMIT, slide, LIMIT],
+        name="bras_été",
+    )
+
+
+def test_a_prismatic_joint_is_labelled_in_mm_and_n(tmp_path: Path):
+    """The run's table and the torque figure said [deg] and [N·m] for a slide."""
+    from nasmc.studies.comparison_table import format_metrics
+
+    robot = nasmc.load_arm(_slide_arm(tmp_path))
+    chosen, comparison = run_every_controller(robot)
+    assert comparison.rows[0].error_units == ("deg", "mm", "deg")
+    assert "units            rad, rad/s and N·m per joint; m, m/s and N for the prismatic j1" in chosen.describe()
+    result = comparison.rows[-1].result
+    lines = format_metrics(result).splitlines()
+    assert lines[2].startswith("j1 [mm, N]") and lines[1].startswith("j0 ") and "[mm" not in lines[1]
+    # The table's mm are the error in metres × 1000 (not degrees of a length).
+    error_m = np.abs(result.q - result.q_des)[:, 1].max()
+    assert float(lines[2].split()[3]) == pytest.approx(1000 * error_m, abs=1e-4)
+    axes = result.plot("torque").axes
+    labels = [axis.get_ylabel() for axis in axes if axis.get_ylabel()]
+    assert labels == ["j0 [N·m]", "j1 [N]", "j2 [N·m]"]
+    assert "j1 [mm, N]" in comparison.format_table()
+
+
+def test_the_cli_path_on_a_users_arm(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """run, compare, animate and a tiny sweep on a URDF path with a slide and non-ASCII names."""
+    import json
+
+    from nasmc.cli import main
+
+    path = str(_slide_arm(tmp_path))
+    out = tmp_path / "run"
+    assert main(["run", "--robot", path, "--duration", "0.2", "--out", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["robot"] == "bras_été" and report["error_units"] == ["deg", "mm", "deg"]
+    assert all(math.isfinite(v) for values in report["metrics"].values() for v in values)
+    assert main(["compare", "--robot", path, "--duration", "0.2", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["rows"]
+    assert [row["status"] for row in rows] == ["ok"] * len(CONTROLLERS)
+    page = tmp_path / "arm.html"
+    assert main(["animate", str(out / "result.npz"), "-o", str(page)]) == 0
+    assert page.stat().st_size > 10_000 and "</html>" in page.read_text(encoding="utf-8")[-200:]
+    argv = ["sweep", "--robot", path, "--duration", "0.1", "--samples", "2", "--mass", "0.9:1.1", "--workers", "0"]
+    assert main([*argv, "--out", str(tmp_path / "sweep"), "--json"]) == 0
+    capsys.readouterr()
+    assert (tmp_path / "sweep" / "results.csv").is_file()

@@ -32,6 +32,8 @@ def _run_run(args: argparse.Namespace) -> int:
         report = {
             "controller": args.controller,
             "metrics": result.metrics().to_dict(),
+            "joint_names": list(result.joint_names),
+            "error_units": list(result.metrics().error_units),  # "mm" for a prismatic joint (and τ in N)
             "saturation": result.meta.get("saturation"),
             "files": [str(path) for path in files],
         }

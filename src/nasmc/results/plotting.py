@@ -104,7 +104,7 @@ def torque(result: Result) -> Figure:
             axis.set_ylim(*steady[i])
         if zoomed:
             _start_panel(grid[i, 0], result, i)
-        grid[i, 0].set_ylabel(f"{result.joint_names[i]} [N·m]")
+        grid[i, 0].set_ylabel(f"{result.joint_names[i]} [{'N' if _scale(result)[1][i] == 'mm' else 'N·m'}]")
     grid[0, -1].legend(loc="upper right", fontsize="small", ncol=2)
     for axis in grid[-1]:
         axis.set_xlabel("time [s]")

@@ -30,7 +30,7 @@ def format_table(comparison: Comparison) -> str:
             lines.append(f"{'':22s} {row.message}")
             continue
         for i, joint in enumerate(row.joint_names):
-            label = joint if row.error_units[i] == "deg" else f"{joint} [mm]"
+            label = joint if row.error_units[i] == "deg" else f"{joint} [mm, N]"
             lines.append(
                 f"{row.controller if i == 0 else '':22s} {label[:22]:22s} "
                 f"{row.err_max_deg[i]:9.4f} {row.err_rms_deg[i]:9.4f} {row.tau_rms_nm[i]:9.3f} "  # type: ignore[index]
@@ -69,10 +69,13 @@ def format_metrics(result: Result) -> str:
     A settling time of 0 (the torque oscillation never above 1.05 × its steady level) shows as
     ``from start``; a note under the table says what the oscillation columns mean.
     """
-    metrics = result.metrics().to_dict()
+    computed = result.metrics()
+    metrics = computed.to_dict()
     columns = {key: METRIC_COLUMNS.get(key, (key, "{:.4g}")) for key in metrics}
     lines = [f"{'joint':22s}" + "".join(f"{label:>15s}" for label, _ in columns.values())]
-    for i, joint in enumerate(result.joint_names):
+    for i, name in enumerate(result.joint_names):
+        # A prismatic joint's error is in mm and its force in N (the columns name a revolute's units).
+        joint = name if computed.error_units[i] == "deg" else f"{name[:15]} [mm, N]"
         cells = []
         for key, (_, form) in columns.items():
             value = metrics[key][i]

@@ -145,6 +145,7 @@ class Scenario:
             f"  torque limit     {'URDF effort limits' if self.torque_limit == 'urdf' else 'none'}",
             f"  reference        {_describe_reference(self.reference)}",
             f"  disturbance      {_describe_disturbance(self.disturbance)}",
+            *_describe_units(self.model),
         ]
         if self.design is not None:
             lines += ["  design:", *(f"    {line}" for line in self.design.summary())]
@@ -202,6 +203,14 @@ def _describe_structure(robot: Robot) -> list[str]:
             parts.append(f"{joint} = {value:.4g}{role}")
         lines.append(f"  locked joints    {', '.join(parts)}")
     return lines
+
+
+def _describe_units(robot: Robot) -> list[str]:
+    """A line naming the prismatic joints, whose values are in m and N where the others' are in rad and N·m."""
+    slides = [name for name, kind in zip(robot.joint_names, robot.joint_kinds, strict=True) if kind == "prismatic"]
+    if not slides:
+        return []
+    return [f"  units            rad, rad/s and N·m per joint; m, m/s and N for the prismatic {', '.join(slides)}"]
 
 
 def _describe_payload(payload: Payload | None) -> str:
