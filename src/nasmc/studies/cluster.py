@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
@@ -30,11 +31,13 @@ MAX_LOCAL_WORKERS_PER_CORE = 4
 #: How long to wait for a scheduler's first worker [s].
 WORKER_TIMEOUT = 30.0
 #: Dask settings of the LocalCluster nasmc starts. Its workers run one CPU-bound task at a time
-#: with no dashboard to show profiles or monitors; Dask's defaults (a stack sample of every thread
-#: 100 times a second, the GIL sampled every 1 ms, memory polled every 100 ms) cost an idle
-#: 2-worker cluster 17 % of a core on the 2-core Xeon, taken from the runs once both cores are
-#: busy; with these, 4 %. A cluster of the user's own (``--scheduler``) keeps its settings.
+#: with no dashboard to show profiles or monitors; Dask's defaults (every process's event loop
+#: timed every 20 ms, a stack sample of every thread 100 times a second, the GIL sampled every
+#: 1 ms, memory polled every 100 ms) cost an idle 2-worker cluster 10–15 % of a core on the 2-core
+#: Xeon, taken from the runs once both cores are busy; with these, about 2 %. A cluster of the
+#: user's own (``--scheduler``) keeps its settings.
 LOCAL_CLUSTER_CONFIG: dict[str, Any] = {
+    "distributed.admin.tick.interval": "500ms",
     "distributed.worker.profile.enabled": False,
     "distributed.admin.system-monitor.gil.enabled": False,
     "distributed.admin.system-monitor.interval": "5s",
@@ -218,6 +221,25 @@ def _remote_runner(address: str, workers: int | None) -> Iterator[Runner]:
         yield runner
 
 
+def _listening(host_port: tuple[str, int]) -> None:
+    """Open and close a TCP connection, retrying a refused one for :data:`CONNECT_TIMEOUT` (a scheduler starting up).
+
+    Raises:
+        OSError: Still refused at the end, or any other failure at once.
+    """
+    import socket
+
+    deadline = time.monotonic() + CONNECT_TIMEOUT
+    while True:
+        try:
+            socket.create_connection(host_port, timeout=CONNECT_TIMEOUT).close()
+            return
+        except ConnectionRefusedError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.1)
+
+
 def _handshake(address: str) -> None:
     """Exchange Dask's handshake with ``address`` within :data:`CONNECT_TIMEOUT`, then hang up.
 
@@ -230,7 +252,6 @@ def _handshake(address: str) -> None:
         ClusterError: Nothing listens there, or what listens does not speak Dask's protocol.
     """
     import asyncio
-    import socket
 
     from distributed.comm import connect as dask_connect
     from distributed.comm.addressing import parse_address, parse_host_port
@@ -238,7 +259,7 @@ def _handshake(address: str) -> None:
     try:
         scheme, location = parse_address(address)
         if scheme in ("tcp", "tls"):  # is anything listening at all?
-            socket.create_connection(parse_host_port(location), timeout=CONNECT_TIMEOUT).close()
+            _listening(parse_host_port(location))
     except (OSError, ValueError, TypeError) as error:
         raise ClusterError(address, f"cannot be reached ({type(error).__name__}: {error}); nothing ran") from None
 
