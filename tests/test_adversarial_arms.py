@@ -275,3 +275,29 @@ def test_the_cli_path_on_a_users_arm(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert main([*argv, "--out", str(tmp_path / "sweep"), "--json"]) == 0
     capsys.readouterr()
     assert (tmp_path / "sweep" / "results.csv").is_file()
+
+
+# ---------------------------------------------------------------------------------- effort limits
+def test_effort_limits_that_cannot_hold_the_arm_up_are_named_and_diagnosed(tmp_path: Path):
+    """Three 1 t links on 50 N·m joints: the design said "pass a smaller payload", and every run's
+    divergence was blamed on the vibration ("scale the disturbance by 0.32"), which cannot help."""
+    import dataclasses
+
+    from nasmc.studies.compare import run_controller
+
+    heavy = [link(f"l{i}", 1000.0) for i in range(3)]  # nearly point masses
+    path = arm_urdf(tmp_path / "heavy.urdf", links=heavy)
+    robot = nasmc.load_arm(path)
+    with pytest.warns(
+        nasmc.DesignWarning, match=r"own weight alone needs .* N·m there.*<limit effort> of j1 in .*heavy"
+    ):
+        chosen = scenario(robot, derived=True, duration=1.0)
+    with pytest.raises(nasmc.SimulationError) as caught:
+        run_controller(chosen, "adaptive_sliding_mode")
+    error = caught.value
+    assert error.cause == "weight_beyond_limit" and "j1" in str(error)
+    # Independent figure: 1.2 × the gravity torque of j1 along the reference, from Pinocchio's RNEA.
+    limits = error.remedy["torque_limit"]
+    assert limits[1] >= 2 * 1.2 * abs(robot.gravity(chosen.reference.evaluate(np.array([0.0]))[0][0])[1]) * 0.99
+    held = run_controller(dataclasses.replace(chosen, torque_limit=limits), "adaptive_sliding_mode")
+    assert np.all(np.isfinite(held.q)) and np.degrees(np.abs(held.q - held.q_des)).max() < 1.0

@@ -17,6 +17,9 @@ first cause that fits, in this order:
   than :data:`RATE_FACTOR_FOR_GAINS` times the run's: the remedy scales the gain that sets the
   fastest mode (``{"gain": "sigma", "gains": ["sigma"], "scale": f}``), or all the loop's gains
   together when no single one will do, so the loop holds at the run's rate;
+- ``"weight_beyond_limit"``: the plant's own gravity torque along the reference is beyond the
+  torque limit (URDF effort limits that cannot hold the arm up): the remedy is a limit of twice
+  that torque on those joints (``{"torque_limit": [...]}``);
 - ``"disturbance_beyond_bound"``: the external torque exceeded the torque limit, or what the
   linear feedback holds within 1 rad (``{"disturbance_scale": f}``);
 - ``"adaptation_too_fast"``: θ̂ moved by more than the size of the model's parameters (``{"Lambda_scale": f}``, the
@@ -42,6 +45,7 @@ CAUSES = (
     "singular_plant",
     "rate_too_low",
     "gains_too_high",
+    "weight_beyond_limit",
     "disturbance_beyond_bound",
     "adaptation_too_fast",
     "unknown",
@@ -51,6 +55,8 @@ ADVICE_MARGIN = 2.0
 #: A needed rate above this [Hz], or this many times the run's, means the gains are the problem.
 MAX_SENSIBLE_RATE = 1e6
 RATE_FACTOR_FOR_GAINS = 100.0
+#: The torque limit the remedy of "weight_beyond_limit" advises, over the plant's peak gravity torque.
+WEIGHT_LIMIT_MARGIN = 2.0
 #: States of the run (evenly spaced, the start and the last finite one included) the loop is linearised at.
 SAMPLED_STATES = 20
 #: A mass matrix whose smallest eigenvalue is below this fraction of its largest is singular.
@@ -93,7 +99,7 @@ def diagnose(seen: RunSeen) -> tuple[str, str, dict[str, Any]]:
         (cause, text, remedy): ``cause`` one of :data:`CAUSES`; ``remedy`` e.g.
         ``{"control_rate": 4000.0}``.
     """
-    for check in (_reference, _singular, _sampling, _disturbance, _adaptation):
+    for check in (_reference, _singular, _sampling, _weight_beyond_limit, _disturbance, _adaptation):
         found = check(seen)
         if found is not None:
             return found
@@ -214,6 +220,29 @@ def _stable_scale(controller: Controller, names: list[str], mass: Any, rate: flo
     finally:
         for name, original in originals.items():
             setattr(controller, name, original)
+
+
+def _weight_beyond_limit(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:
+    """The torque limit below the plant's own gravity torque somewhere along the reference run so far."""
+    if seen.limit is None:
+        return None
+    samples = np.unique(np.linspace(0, seen.q_des.shape[0] - 1, SAMPLED_STATES).astype(int))
+    weight = np.max([np.abs(seen.plant.gravity(q)) for q in seen.q_des[samples]], axis=0)
+    beyond = weight > seen.limit
+    if not beyond.any():
+        return None
+    joint = int(np.argmax(weight / seen.limit))
+    advised = np.where(beyond, np.maximum(seen.limit, WEIGHT_LIMIT_MARGIN * weight), seen.limit)
+    kinds = seen.plant.joint_kinds
+    unit = "N" if kinds[joint] == "prismatic" else "N·m"
+    return (
+        "weight_beyond_limit",
+        f"the arm's own weight needs {weight[joint]:.3g} {unit} on {seen.plant.joint_names[joint]} along the "
+        f"reference, beyond its torque limit of {seen.limit[joint]:.3g} {unit}: no controller can hold it up; "
+        f"raise the limit (the URDF's <limit effort>) to at least {advised[joint]:.3g} {unit} "
+        f"(torque_limit={np.array2string(advised, precision=3, separator=', ')}), or run without one",
+        {"torque_limit": [float(x) for x in advised]},
+    )
 
 
 def _disturbance(seen: RunSeen) -> tuple[str, str, dict[str, Any]] | None:

@@ -190,11 +190,31 @@ def _design(
     elif not first.rate_met:
         warnings.warn(f"{robot.name}: {first.advice()}", DesignWarning, stacklevel=4)
     if not design.effort_met:
-        joint = int(np.argmax(np.maximum(design.start_torque, design.peak_torque) / design.effort))
-        warnings.warn(
-            f"{robot.name}: the derived reference asks joint {robot.joint_names[joint]} for more than its effort "
-            "limit (at the start or with the payload); pass a smaller payload_mass or a gentler reference",
-            DesignWarning,
-            stacklevel=4,
-        )
+        warnings.warn(_effort_advice(robot, reference, design, span), DesignWarning, stacklevel=4)
     return design
+
+
+def _effort_advice(robot: Robot, reference: Reference, design: GainDesign, span: float) -> str:
+    """Which joint the derived reference asks too much of, by how much, and what would help.
+
+    When the 20 % heavier arm's own weight alone is beyond a joint's effort limit somewhere along
+    the reference, no payload or gentler reference helps: the URDF's limits cannot hold the arm up.
+    """
+    needed = np.maximum(design.start_torque, design.peak_torque)
+    joint = int(np.argmax(needed / design.effort))
+    name = robot.joint_names[joint]
+    positions = reference.evaluate(np.linspace(0.0, span, 40))[0]
+    weight = (1.0 + loads.MODEL_ERROR) * max(abs(float(robot.gravity(q)[joint])) for q in positions)
+    unit = "N" if robot.joint_kinds[joint] == "prismatic" else "N·m"
+    where = f" in {robot.urdf_path}" if robot.urdf_path else ""
+    told = (
+        f"{robot.name}: the derived reference asks joint {name} for {needed[joint]:.3g} {unit} (at the start or "
+        f"with the payload), beyond its effort limit of {design.effort[joint]:.3g} {unit}"
+    )
+    if weight > design.effort[joint]:
+        return (
+            f"{told}; the arm's own weight alone needs {weight:.3g} {unit} there, so the effort limits cannot hold "
+            f"the arm up (runs will saturate or fall): raise <limit effort> of {name}{where} if the real actuator "
+            "is stronger (or is helped by a spring), or run without them (dataclasses.replace(scenario, torque_limit=None))"
+        )
+    return f"{told}; pass a smaller payload_mass or a gentler reference"
