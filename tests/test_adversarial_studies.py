@@ -184,6 +184,16 @@ def test_a_factor_for_a_body_the_arm_has_not_is_refused_naming_the_bodies() -> N
     assert raised.value.key == "factors.mass_scale.wrist"
 
 
+def test_a_factor_value_that_overflows_is_a_failed_row_not_the_end_of_the_study() -> None:
+    """A vibration level of 1e308 squares to an OverflowError; the other level's runs still run."""
+    definition = {**TINY, "sampling": "grid", "factors": {"vibration_level": [1.0, 1e308]}}
+    definition.pop("samples")
+    table = study(definition, workers=0, progress=None).table
+    assert list(table["status"]) == ["ok", "failed"]
+    assert table["cause"][1].startswith("OverflowError") and "factor values" in table["cause"][1]
+    assert table["err_max_deg"].isna().tolist() == [False, True]
+
+
 # ------------------------------------------------------------------------------ the study folder
 def test_out_pointing_at_a_file_is_refused_and_the_file_kept(tmp_path) -> None:
     file = tmp_path / "notes.txt"
@@ -469,3 +479,34 @@ def test_finite_json_replaces_every_non_finite_number() -> None:
     value = {"a": float("nan"), "b": [1.0, float("inf"), {"c": np.float64("-inf")}], "d": np.array([np.nan, 2.0])}
     assert finite_json(value) == {"a": None, "b": [1.0, None, {"c": None}], "d": [None, 2.0]}
     json.dumps(finite_json(value), allow_nan=False)
+
+
+def test_sigterm_on_a_local_cluster_stops_its_workers_and_the_study_resumes(tmp_path) -> None:
+    """The file's one LocalCluster: SIGTERM mid-study ends nasmc and its worker processes; resume completes it."""
+    import psutil
+
+    definition = {**TINY, "duration": 0.5, "control_rate": 10000.0, "samples": 80}
+    (tmp_path / "study.json").write_text(json.dumps(definition))
+    folder = tmp_path / "s"
+    arguments = ("sweep", str(tmp_path / "study.json"), "--workers", "2", "--out", str(folder))
+    process = subprocess.Popen(command(*arguments), stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENVIRONMENT)
+    try:
+        deadline = time.monotonic() + 90
+        while len(list((folder / "parts").glob("*.parquet"))) < 3 and time.monotonic() < deadline:
+            assert process.poll() is None, process.communicate()
+            time.sleep(0.02)
+        children = psutil.Process(process.pid).children(recursive=True)
+        assert children, "no worker processes"
+        process.send_signal(signal.SIGTERM)
+        _, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert_interrupted(process.returncode, err.decode(), signal.SIGTERM)
+    assert "--resume" in err.decode()
+    _, alive = psutil.wait_procs(children, timeout=10)
+    assert not alive, [child.cmdline() for child in alive]
+    parts = list((folder / "parts").glob("*.parquet"))
+    assert 3 <= len(parts) < 80
+    resumed = study(definition, folder, workers=0, progress=None, resume=True)
+    assert resumed.runs_done == 80 - sum(len(pd.read_parquet(part)) for part in parts)
+    assert list(resumed.table["run"]) == list(range(80)) and set(resumed.table["status"]) == {"ok"}

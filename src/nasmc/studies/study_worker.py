@@ -164,10 +164,10 @@ def run_one(study: Study, run: RunSpec, keep_runs: str | None = None) -> dict[st
         row["vibration_seed"] = run.seed  # the seed the vibration got
     joints = base.model.joint_names
     try:
-        scenario, gains, sensor = run_scenario(base, study, run)
-        controller = CONTROLLERS[run.controller](base.model, **gains)
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")  # a study reports in its table, not in a stream of warnings
+            scenario, gains, sensor = run_scenario(base, study, run)
+            controller = CONTROLLERS[run.controller](base.model, **gains)
             meta = {"scenario": scenario.name, "study_run": run.index}
             result = simulate_scenario(scenario, controller, sensor=sensor, meta=meta)
     except SimulationError as error:
@@ -175,6 +175,10 @@ def run_one(study: Study, run: RunSpec, keep_runs: str | None = None) -> dict[st
         return row
     except NasmcError as error:
         row.update(_failed(joints, "failed", math.nan, "", str(error), time.perf_counter() - start))
+        return row
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError) as error:  # e.g. a factor value that overflows
+        cause = f"{type(error).__name__}: {error} (from this run's factor values)"
+        row.update(_failed(joints, "failed", math.nan, "", cause, time.perf_counter() - start))
         return row
     measured = measure(result, scenario, run.controller)
     row.update({"status": "ok", "diverged": False, "diverged_at_s": math.nan, "diverged_joint": "", "cause": ""})
