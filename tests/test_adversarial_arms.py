@@ -301,3 +301,28 @@ def test_effort_limits_that_cannot_hold_the_arm_up_are_named_and_diagnosed(tmp_p
     assert limits[1] >= 2 * 1.2 * abs(robot.gravity(chosen.reference.evaluate(np.array([0.0]))[0][0])[1]) * 0.99
     held = run_controller(dataclasses.replace(chosen, torque_limit=limits), "adaptive_sliding_mode")
     assert np.all(np.isfinite(held.q)) and np.degrees(np.abs(held.q - held.q_des)).max() < 1.0
+
+
+# ------------------------------------------------------------------------------------------ meshes
+#: A one-triangle ASCII STL.
+STL = (
+    "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\nvertex 0 0.1 0\n"
+    + "endloop\nendfacet\nendsolid t\n"
+)
+
+
+def test_a_missing_package_mesh_says_how_the_command_line_finds_it(tmp_path: Path, monkeypatch):
+    """The warning named only package_dirs=, which a user of `nasmc run --robot FILE` cannot pass."""
+    visual = '<visual><geometry><mesh filename="package://my_arm_meshes/l0.stl"/></geometry></visual></link>'
+    path = arm_urdf(tmp_path / "arm.urdf", links=[link("l0").replace("</link>", visual), None, None])
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    with pytest.warns(nasmc.MissingMeshWarning, match="ROS_PACKAGE_PATH=FOLDER.*holding the NAME folder"):
+        robot = nasmc.Robot.from_urdf(path)
+    assert robot.visual_model is None
+    folder = tmp_path / "elsewhere"
+    (folder / "my_arm_meshes").mkdir(parents=True)
+    (folder / "my_arm_meshes" / "l0.stl").write_text(STL)
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(folder))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", nasmc.MissingMeshWarning)
+        assert nasmc.Robot.from_urdf(path).visual_model is not None

@@ -122,8 +122,9 @@ def load_urdf_model(
             visual_model = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL, package_dirs=dirs)
     except Exception as error:
         warnings.warn(
-            f"{path}: visual geometry not loaded ({_first_line(error)}); the robot has no visuals. "
-            "Pass package_dirs= to resolve package:// meshes",
+            f"{path}: visual geometry not loaded ({_first_line(error)}); the robot has no visuals (its dynamics "
+            "are not affected). For package://NAME/... meshes, pass package_dirs=[FOLDER] or set "
+            "ROS_PACKAGE_PATH=FOLDER (the command line), FOLDER holding the NAME folder",
             MissingMeshWarning,
             stacklevel=3,
         )
