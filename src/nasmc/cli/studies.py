@@ -230,11 +230,10 @@ def _figure_target(args: argparse.Namespace, default: str) -> Any:
     """The figure path of an analysis command, refused before anything runs if it exists."""
     from pathlib import Path
 
-    from ..common.output import check_writable
+    from ..common.output import check_file_target
 
-    target = Path(args.figure or default)
-    check_writable([target], args.force)
-    return target
+    own = args.figure is None and getattr(args, "resume", False) is True  # the study's own figure, redrawn
+    return check_file_target(Path(args.figure or default), args.force or own, argument="--figure")
 
 
 def _save(figure: Any, target: Any) -> str:

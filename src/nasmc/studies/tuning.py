@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..common.output import atomic_write, check_writable
+from ..common.output import atomic_write, check_file_target
 from ..common.progress import Progress
 from ..errors import ParameterError, StudyError
 from .cluster import Runner, connect
@@ -227,7 +227,7 @@ def _check(trials: int, plants: int, held_out: int, span: float, out: str | Path
         fix = "use a finite number > 1: each gain's factor lies in [1/span, span]"
         raise ParameterError("span (--span)", span, fix)
     if out is not None:
-        check_writable([Path(out)], force)
+        check_file_target(out, force, argument="out")  # a folder in the way, /proc, read-only: before any trial
 
 
 def _setup(
