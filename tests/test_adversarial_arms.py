@@ -326,3 +326,11 @@ def test_a_missing_package_mesh_says_how_the_command_line_finds_it(tmp_path: Pat
     with warnings.catch_warnings():
         warnings.simplefilter("error", nasmc.MissingMeshWarning)
         assert nasmc.Robot.from_urdf(path).visual_model is not None
+
+
+def test_a_horizontal_arm_is_not_said_to_have_no_effort_limits(tmp_path: Path):
+    """Every axis vertical (a SCARA): no joint carries the payload's weight; the note said "no effort limits"."""
+    robot = nasmc.load_arm(arm_urdf(tmp_path / "scara.urdf", axes=["0 0 1"] * 3))
+    chosen, _ = run_every_controller(robot)
+    assert any("no joint with an effort limit carries its weight" in note for note in chosen.notes)
+    assert not any("no effort limits" in note for note in chosen.notes)

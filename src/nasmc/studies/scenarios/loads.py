@@ -86,10 +86,12 @@ def derived_payload(robot: Robot, positions: npt.ArrayLike) -> tuple[float, str]
     capacity = payload_capacity(robot, positions)
     if not np.isfinite(capacity):
         mass = PAYLOAD_FALLBACK_FRACTION * arm_mass
-        return (
-            mass,
-            f"payload {mass:.3g} kg: {100 * PAYLOAD_FALLBACK_FRACTION:g} % of the arm's mass (no effort limits)",
+        why = (
+            "no effort limits"
+            if not np.any(np.isfinite(robot.limits.effort))
+            else "no joint with an effort limit carries its weight"
         )
+        return mass, f"payload {mass:.3g} kg: {100 * PAYLOAD_FALLBACK_FRACTION:g} % of the arm's mass ({why})"
     mass = min(PAYLOAD_FRACTION * capacity, PAYLOAD_ARM_FRACTION * arm_mass)
     which = (
         f"{PAYLOAD_FRACTION:g} × the {capacity:.3g} kg the effort limits hold still along the reference"
