@@ -510,3 +510,29 @@ def test_sigterm_on_a_local_cluster_stops_its_workers_and_the_study_resumes(tmp_
     resumed = study(definition, folder, workers=0, progress=None, resume=True)
     assert resumed.runs_done == 80 - sum(len(pd.read_parquet(part)) for part in parts)
     assert list(resumed.table["run"]) == list(range(80)) and set(resumed.table["status"]) == {"ok"}
+
+
+@pytest.mark.parametrize(
+    ("arguments", "fragments"),
+    [
+        (("tune", "--robot", "two_link", "--trials", "100000", "--plants", "1000"), ("a folder, not a file",)),
+        (("min-rate", "--robot", "two_link", "--plants", "1000", "--duration", "100"), ("a folder, not a file",)),
+        (("robustness-map", "--robot", "two_link", "--seeds", "1000"), ("a folder, not a file",)),
+    ],
+)
+def test_an_output_that_cannot_be_written_is_refused_before_hours_of_work(
+    tmp_path, capsys, arguments, fragments
+) -> None:
+    """These would run for hours: the refusal comes before the first run, or the test would not end."""
+    (tmp_path / "taken").mkdir()
+    target = ("--out" if arguments[0] == "tune" else "--figure", str(tmp_path / "taken"))
+    out = ("--out", str(tmp_path / "s")) if arguments[0] == "robustness-map" else ()
+    status, _, err = in_process(capsys, *arguments, *target, *out, "--force", "--workers", "0")
+    assert_refused(status, err, str(tmp_path / "taken"), *fragments)
+    assert os.listdir(tmp_path) == ["taken"]
+
+
+def test_resume_and_out_naming_two_folders_is_refused(tmp_path, capsys) -> None:
+    status, _, err = in_process(capsys, *SWEEP, "--resume", str(tmp_path / "a"), "--out", str(tmp_path / "b"))
+    assert_refused(status, err, "--out", "--resume")
+    assert os.listdir(tmp_path) == []

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 from typing import Any
 
 from ..errors import Interrupted, ParameterError, StudyError
@@ -161,6 +162,10 @@ def _run_sweep(args: argparse.Namespace) -> int:
     from ..studies.study import study
 
     definition = sweep_definition(args)
+    if args.resume is not None and args.out is not None and Path(args.resume) != Path(args.out):
+        raise StudyError(
+            "--out", f"{args.out!r} with --resume {args.resume!r}: a study resumes in its own folder; give one"
+        )
     out = args.resume or args.out or f"sweep_{definition.robot.replace('/', '_')}"
     try:
         result = study(
