@@ -130,6 +130,10 @@ def test_a_typo_is_refused_with_the_name_it_was_meant_to_be(change, key, suggest
         ({"gains": {"pd_gravity": {"Kp": [-400.0, -300.0]}}}, "gains.pd_gravity"),
         ({"gains": {"pd_gravity": {"Kq": [1.0, 1.0]}}}, "gains.pd_gravity"),
         ({"batch_size": 0}, "batch_size"),
+        ({"name": ["a", "list"]}, "name"),
+        ({"gains_file": 5}, "gains_file"),
+        ({"gains_file": "/dev/null"}, "gains_file"),
+        ({"gains_file": "/nonexistent/gains.json"}, "gains_file"),
     ],
 )
 def test_a_value_of_the_wrong_type_or_range_is_refused_by_its_key(tmp_path, change, key) -> None:

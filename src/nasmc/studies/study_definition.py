@@ -402,7 +402,7 @@ def parse_study(data: Mapping[str, Any] | Study) -> Study:
             samples=samples,
             seed=_integer("seed", data.get("seed", 0), minimum=0),
             gains=gains,
-            name=str(data.get("name", "")),
+            name=_name(data.get("name", "")),
             batch_size=_integer("batch_size", data.get("batch_size"), minimum=1),
             robot_digest=_file_digest(robot),
         )
@@ -538,6 +538,11 @@ def _gains(data: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     if data.get("gains_file") is not None:
         from .tuning import load_gains
 
+        if not isinstance(data["gains_file"], str) or not data["gains_file"]:
+            raise StudyError(
+                "gains_file", f"expected the path of a gains file (from nasmc tune), got {data['gains_file']!r}"
+            )
+
         loaded = load_gains(data["gains_file"])
         gains[loaded["controller"]] = dict(loaded["gains"])
     given = data.get("gains", {})
@@ -550,6 +555,12 @@ def _gains(data: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
             raise StudyError(f"gains.{name}", "must be a table of gains (e.g. K1 = [80, 60])")
         gains[name] = {**gains.get(name, {}), **values}
     return gains
+
+
+def _name(value: Any) -> str:
+    if not isinstance(value, str):
+        raise StudyError("name", f"expected a text label, got {value!r}")
+    return value
 
 
 def _choice(data: Mapping[str, Any], key: str, choices: Sequence[str], default: str) -> str:

@@ -62,6 +62,8 @@ def load_gains(path: str | Path) -> dict[str, Any]:
     from ..control import CONTROLLERS
 
     file = Path(path)
+    if file.exists() and not file.is_file():
+        raise StudyError("gains_file", f"{file} is not a regular file; give a gains file written by `nasmc tune`")
     if not file.is_file():
         raise StudyError("gains_file", f"{file} does not exist; write one with `nasmc tune`")
     try:
