@@ -334,3 +334,26 @@ def test_a_horizontal_arm_is_not_said_to_have_no_effort_limits(tmp_path: Path):
     chosen, _ = run_every_controller(robot)
     assert any("no joint with an effort limit carries its weight" in note for note in chosen.notes)
     assert not any("no effort limits" in note for note in chosen.notes)
+
+
+# ----------------------------------------------------------------------------------------- locking
+@pytest.mark.parametrize(("kind", "value", "unit"), [("revolute", 5.0, "rad"), ("prismatic", -0.2, "m")])
+def test_a_joint_locked_outside_its_limits_is_refused(tmp_path: Path, kind: str, value: float, unit: str):
+    """--lock j1=5 on a ±2 rad joint was accepted silently: a pose the arm cannot take."""
+    limits = [LIMIT, LIMIT if kind == "revolute" else 'lower="0" upper="0.3" effort="100" velocity="0.5"', LIMIT]
+    path = arm_urdf(tmp_path / "arm.urdf", kinds=["revolute", kind, "revolute"], limits=limits)
+    with pytest.raises(
+        nasmc.ParameterError, match=rf"locked position of j1.*outside its limits .* {unit} in .*arm.urdf"
+    ):
+        nasmc.load_arm(path, locked_joints={"j1": value})
+    inside = 1.5 if kind == "revolute" else 0.25
+    assert nasmc.load_arm(path, locked_joints={"j1": inside}).locked_joints == {"j1": inside}
+
+
+def test_a_mimic_locked_with_its_master_is_not_refused_for_its_own_limits(tmp_path: Path):
+    """The follower's position comes from the master's (q = 10 · 0.3 = 3 rad, past its ±2): the
+    check is on what the user locks, not on what the <mimic> makes of it."""
+    mimic = joint("j2", "l1", "l2").replace("</joint>", '<mimic joint="j1" multiplier="10"/></joint>')
+    path = arm_urdf(tmp_path / "mimic.urdf", 2, extra=[link("l2"), mimic])
+    robot = nasmc.Robot.from_urdf(path, locked_joints={"j1": 0.3})
+    assert robot.locked_joints["j2"] == pytest.approx(3.0)

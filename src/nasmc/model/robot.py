@@ -25,7 +25,14 @@ from ..common.validation import as_array, finite_number, positive_number, whole_
 from ..errors import ModelError, ParameterError, UnknownNameError
 from .compiled_calls import compiled_call
 from .size import check_model_size
-from .structure import AmbiguousTipError, ArmStructure, arm_structure, mimic_joints, mimic_positions
+from .structure import (
+    AmbiguousTipError,
+    ArmStructure,
+    arm_structure,
+    check_lock_positions,
+    mimic_joints,
+    mimic_positions,
+)
 from .urdf import check_model, load_urdf_model
 
 #: Names of the ten standard inertial parameters of one body, in
@@ -574,6 +581,7 @@ def _lock_positions(path: str | Path, locked: Iterable[str] | Mapping[str, float
     for joint in positions:
         if not isinstance(joint, str):
             raise ParameterError("locked_joints", joint, "joint names are text")
+    check_lock_positions(path, positions)
     mimic = mimic_joints(path)
     return mimic_positions(mimic, positions) if mimic else positions
 

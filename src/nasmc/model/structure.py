@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..errors import MimicJointError, ModelError, UnknownNameError, URDFError
+from ..errors import MimicJointError, ModelError, ParameterError, UnknownNameError, URDFError
 from .urdf import check_urdf, urdf_file
 
 if TYPE_CHECKING:
@@ -280,6 +280,31 @@ def mimic_positions(mimic: dict[str, tuple[str, float, float]], positions: dict[
     return result
 
 
+def check_lock_positions(path: str | Path, positions: dict[str, float]) -> None:
+    """Refuse a joint locked outside its URDF limits (a pose the arm cannot take).
+
+    Raises:
+        ParameterError: A revolute or prismatic joint's position is outside its ``<limit>``.
+    """
+    _, joints, _ = read_joints(path)
+    by_name = {joint.name: joint for joint in joints}
+    for name, value in positions.items():
+        info = by_name.get(name)
+        if info is None or info.kind not in ("revolute", "prismatic") or not isinstance(value, int | float):
+            continue  # unknown names and non-numbers are refused where the lock is made
+        tolerance = 1e-9 * max(1.0, abs(info.lower), abs(info.upper))
+        if info.lower - tolerance <= value <= info.upper + tolerance:
+            continue
+        unit = "m" if info.kind == "prismatic" else "rad"
+        inside = min(max(0.0, info.lower), info.upper)
+        raise ParameterError(
+            f"locked position of {name}",
+            value,
+            f"outside its limits [{info.lower:g}, {info.upper:g}] {unit} in {path}; lock it inside them "
+            f"(e.g. {{{name!r}: {inside:g}}}, --lock {name}={inside:g})",
+        )
+
+
 def load_arm(
     path: str | Path,
     *,
@@ -418,6 +443,7 @@ __all__ = [
     "ArmStructure",
     "UrdfJoint",
     "arm_structure",
+    "check_lock_positions",
     "load_arm",
     "mimic_joints",
     "mimic_positions",
