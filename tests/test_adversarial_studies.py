@@ -540,3 +540,15 @@ def test_resume_and_out_naming_two_folders_is_refused(tmp_path, capsys) -> None:
     status, _, err = in_process(capsys, *SWEEP, "--resume", str(tmp_path / "a"), "--out", str(tmp_path / "b"))
     assert_refused(status, err, "--out", "--resume")
     assert os.listdir(tmp_path) == []
+
+
+def test_a_sweep_whose_runs_all_diverge_prints_strict_json_naming_its_producer(tmp_path, capsys) -> None:
+    arguments = ("sweep", "--robot", "two_link", "--duration", "0.3", "--rate", "150", "--mass", "0.7:1.3")
+    status, out, err = in_process(
+        capsys, *arguments, "--samples", "2", "--workers", "0", "--out", str(tmp_path / "s"), "--json"
+    )
+    assert status == 0, err
+    report = json.loads(out, parse_constant=lambda constant: pytest.fail(f"bare {constant} in the JSON"))
+    assert (report["command"], report["robot"]) == ("sweep", "two_link") and report["nasmc_version"]
+    assert report["runs"] == report["diverged"] == 2 and report["failed"] == 0
+    assert err == ""  # no progress with --json
