@@ -357,3 +357,23 @@ def test_a_mimic_locked_with_its_master_is_not_refused_for_its_own_limits(tmp_pa
     path = arm_urdf(tmp_path / "mimic.urdf", 2, extra=[link("l2"), mimic])
     robot = nasmc.Robot.from_urdf(path, locked_joints={"j1": 0.3})
     assert robot.locked_joints["j2"] == pytest.approx(3.0)
+
+
+def test_two_arms_loaded_whole_say_where_the_payload_went(tmp_path: Path):
+    """Robot.from_urdf of a two-armed tree without tip=: the payload went on the last joint's body
+    while the printout said "at the tool"."""
+    parts = []
+    for side in "lr":
+        for i in range(2):
+            parent = "base" if i == 0 else f"{side}{i - 1}"
+            parts += [link(f"{side}{i}"), joint(f"{side}_j{i}", parent, f"{side}{i}", axis="0 1 0")]
+    path = tmp_path / "two.urdf"
+    path.write_text(f'<robot name="two"><link name="base"/>{"".join(parts)}</robot>', encoding="utf-8")
+    with pytest.raises(nasmc.AmbiguousTipError, match=r"l1, r1|r1, l1"):
+        nasmc.load_arm(path)
+    robot = nasmc.Robot.from_urdf(path)
+    assert robot.tip is None and robot.ndof == 4
+    chosen, _ = run_every_controller(robot)
+    note = chosen.notes[0]
+    assert "at the tool" not in note and "no tool frame" in note and "r_j1" in note and "tip=" in note
+    assert chosen.payload.joint == "r_j1"

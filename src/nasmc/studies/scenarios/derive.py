@@ -158,6 +158,11 @@ def _payload(
         mass, note = loads.derived_payload(robot, positions)
     else:
         note = f"payload {float(mass):.3g} kg (given)"
+    if robot.tip is None and offset is None and joint is None:
+        note = note.replace(" at the tool", "") + (
+            f"; the robot has no tool frame, so it is at the centre of mass of {tool_joint}'s body (the last joint); "
+            "name the tool with tip= (--tip FRAME) to put it there"
+        )
     where = tool_offset if offset is None else tuple(float(x) for x in np.asarray(offset, dtype=float))
     carrier = tool_joint if joint is None and offset is None else joint
     return Payload(float(mass), where, 0.0, 0.0, carrier), note  # type: ignore[arg-type]
@@ -215,6 +220,7 @@ def _effort_advice(robot: Robot, reference: Reference, design: GainDesign, span:
         return (
             f"{told}; the arm's own weight alone needs {weight:.3g} {unit} there, so the effort limits cannot hold "
             f"the arm up (runs will saturate or fall): raise <limit effort> of {name}{where} if the real actuator "
-            "is stronger (or is helped by a spring), or run without them (dataclasses.replace(scenario, torque_limit=None))"
+            "is stronger (or is helped by a spring), or run without them "
+            "(dataclasses.replace(scenario, torque_limit=None))"
         )
     return f"{told}; pass a smaller payload_mass or a gentler reference"
