@@ -277,6 +277,14 @@ def test_resume_refuses_a_folder_without_or_with_a_damaged_study_json(tmp_path, 
     assert not (tmp_path / "nowhere").exists()
 
 
+def test_resume_refuses_a_folder_of_another_layout(finished) -> None:
+    folder, _ = finished
+    stored = json.loads((folder / "study.json").read_text())
+    (folder / "study.json").write_text(json.dumps({**stored, "format_version": 1}))
+    with pytest.raises(StudyError, match="layout 1"):
+        study(TINY, folder, workers=0, progress=None, resume=True)
+
+
 def test_a_missing_part_is_run_again_on_resume_and_the_table_is_unchanged(finished) -> None:
     folder, table = finished
     _first_part(folder).unlink()

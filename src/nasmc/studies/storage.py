@@ -41,8 +41,8 @@ PARTS = "parts"
 RUNS = "runs"
 TABLE = "results.parquet"
 CSV = "results.csv"
-#: Version of the folder layout.
-FOLDER_VERSION = 1
+#: Version of the folder layout (2: every part carries its study's digest).
+FOLDER_VERSION = 2
 #: Key of a part's Parquet metadata holding its study's digest.
 DIGEST_KEY = b"nasmc_study_digest"
 #: What nasmc writes into a study folder: the layout above and the analyses' figures. A folder
@@ -211,6 +211,12 @@ def _finished(folder: Path, study: Study) -> set[int]:
             raise TypeError(definition)
     except (ValueError, KeyError, TypeError, UnicodeDecodeError):
         raise StudyError(str(folder), f"{STUDY_FILE} is damaged; start the study in a new folder") from None
+    if stored.get("format_version") != FOLDER_VERSION:
+        raise StudyError(
+            str(folder),
+            f"holds a study folder of layout {stored.get('format_version')!r}, this nasmc reads layout "
+            f"{FOLDER_VERSION}; run the study afresh (--force, or a new folder)",
+        )
     if digest != study.digest():
         new = study.to_dict()
         changed = [key for key in new if key not in ("name", "batch_size") and new[key] != definition.get(key)]
