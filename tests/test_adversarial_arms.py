@@ -377,3 +377,83 @@ def test_two_arms_loaded_whole_say_where_the_payload_went(tmp_path: Path):
     note = chosen.notes[0]
     assert "at the tool" not in note and "no tool frame" in note and "r_j1" in note and "tip=" in note
     assert chosen.payload.joint == "r_j1"
+
+
+# ------------------------------------------------------------------------- inertial frames, tails
+def _rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """URDF rpy: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    cx, sx, cy, sy, cz, sz = (
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
+        math.sin(yaw),
+    )
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def test_an_inertia_about_an_odd_origin_and_rpy_is_moved_to_the_joint_frame(tmp_path: Path):
+    """The parameters about the joint frame, computed here from the URDF's numbers by hand."""
+    mass, com, rpy = 2.5, np.array([0.3, -0.2, 0.5]), (1.0, -2.0, 0.5)
+    tensor = np.array([[0.02, 0.003, -0.002], [0.003, 0.03, 0.001], [-0.002, 0.001, 0.025]])
+    odd = (
+        f'<link name="l1"><inertial><origin xyz="{" ".join(map(str, com))}" rpy="{" ".join(map(str, rpy))}"/>'
+        f'<mass value="{mass}"/><inertia ixx="0.02" ixy="0.003" ixz="-0.002" iyy="0.03" iyz="0.001" izz="0.025"/>'
+        "</inertial></link>"
+    )
+    robot = nasmc.load_arm(arm_urdf(tmp_path / "odd.urdf", links=[None, odd, None]))
+    rotation = _rotation(*rpy)
+    about_joint = rotation @ tensor @ rotation.T + mass * (com @ com * np.eye(3) - np.outer(com, com))
+    theta = robot.parameters.reshape(3, 10)[1]
+    np.testing.assert_allclose(theta[:4], [mass, *(mass * com)], rtol=1e-12)
+    expected = [about_joint[0, 0], about_joint[0, 1], about_joint[1, 1], about_joint[0, 2], about_joint[1, 2]]
+    np.testing.assert_allclose(theta[4:], [*expected, about_joint[2, 2]], rtol=1e-10, atol=1e-14)
+    run_every_controller(robot)
+
+
+def test_a_fixed_tail_after_the_wrist_carries_the_tool_and_its_payload(tmp_path: Path):
+    """flange → sensor (with mass) → tcp, all fixed: the tool is tcp, 0.1 + 0.02 + 0.05 m past j2."""
+    tail = [
+        link("flange", None),
+        '<joint name="to_flange" type="fixed"><parent link="l2"/><child link="flange"/><origin xyz="0 0 0.1"/></joint>',
+        link("sensor", 0.2),
+        '<joint name="to_sensor" type="fixed"><parent link="flange"/><child link="sensor"/>'
+        '<origin xyz="0 0 0.02"/></joint>',
+        link("tcp", None),
+        '<joint name="to_tcp" type="fixed"><parent link="sensor"/><child link="tcp"/><origin xyz="0 0 0.05"/></joint>',
+    ]
+    robot = nasmc.load_arm(arm_urdf(tmp_path / "tail.urdf", extra=tail))
+    assert robot.tip == "tcp" and robot.joint_names == ["j0", "j1", "j2"]
+    # The sensor's 0.2 kg joins j2's body (1 kg at 0.1 m, 0.2 kg at 0.12 + 0.1 m).
+    np.testing.assert_allclose(robot.parameters.reshape(3, 10)[2, :4], [1.2, 0, 0, 0.1 + 0.2 * 0.22], atol=1e-12)
+    chosen, _ = run_every_controller(robot)
+    assert chosen.payload.joint == "j2"
+    np.testing.assert_allclose(chosen.payload.offset, (0.0, 0.0, 0.17), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "limit", ['effort="0" velocity="3"', 'effort="50" velocity="0"'], ids=["effort 0", "velocity 0"]
+)
+def test_a_zero_effort_or_velocity_limit_means_none_given(tmp_path: Path, limit: str):
+    """URDF writers put 0 for "not given": the arm runs, and an effort of 0 is no torque limit, not a zero one."""
+    limits = [LIMIT, f'lower="-2" upper="2" {limit}', LIMIT]
+    robot = nasmc.load_arm(arm_urdf(tmp_path / "zero.urdf", limits=limits))
+    chosen, comparison = run_every_controller(robot)
+    if limit.startswith('effort="0"'):
+        assert not np.isfinite(robot.limits.effort[1]) and chosen.torque_limit is None
+        assert "torque limit     none" in chosen.describe()
+    assert all(np.max(row.saturation_fraction) == 0.0 for row in comparison.rows)
+
+
+def test_a_long_chain_whose_limits_cannot_hold_it_is_told_so(tmp_path: Path):
+    """conftest's 30-link chain has 50 N·m joints under about 200 N·m of its own weight."""
+    from conftest import chain_urdf
+
+    robot = nasmc.load_arm(chain_urdf(30, tmp_path / "chain30.urdf"))
+    assert robot.ndof == 30
+    with pytest.warns(nasmc.DesignWarning, match=r"own weight alone needs .* N·m there.*<limit effort> of j\d+ in "):
+        scenario(robot, derived=True, duration=0.5)
