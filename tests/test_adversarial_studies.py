@@ -560,3 +560,27 @@ def test_a_sweep_whose_runs_all_diverge_prints_strict_json_naming_its_producer(t
     assert (report["command"], report["robot"]) == ("sweep", "two_link") and report["nasmc_version"]
     assert report["runs"] == report["diverged"] == 2 and report["failed"] == 0
     assert err == ""  # no progress with --json
+
+
+@pytest.mark.parametrize("weight", ["nan", "-1", "inf"])
+def test_a_tv_weight_that_would_reward_chattering_or_give_nan_costs_is_refused(tmp_path, capsys, weight) -> None:
+    arguments = ("tune", "--robot", "two_link", "--trials", "100000", "--workers", "0", f"--tv-weight={weight}")
+    status, _, err = in_process(capsys, *arguments, "--out", str(tmp_path / "g.json"))
+    assert_refused(status, err, "--tv-weight", weight)
+    assert os.listdir(tmp_path) == []
+
+
+def test_tuning_a_controller_without_a_tunable_gain_is_refused(monkeypatch) -> None:
+    import dataclasses
+
+    from nasmc.studies import tuning
+
+    real = tuning.base_scenario
+
+    def without_gains(definition):  # the derived gains of PD + gravity all zero: nothing a factor can scale
+        scenario = real(definition)
+        return dataclasses.replace(scenario, gains={**scenario.gains, "pd_gravity": {"Kp": 0.0, "Kd": 0.0}})
+
+    monkeypatch.setattr(tuning, "base_scenario", without_gains)
+    with pytest.raises(StudyError, match="no gain to tune"):
+        tuning.tune("two_link", "pd_gravity", trials=100000, workers=0, out=None, progress=None)

@@ -182,6 +182,7 @@ def tune(
     import optuna
 
     _check(trials, plants, held_out, span, out, force)
+    _check_weight(tv_weight)
     if sampler not in SAMPLERS:
         raise ParameterError("sampler (--sampler)", sampler, f"use one of {', '.join(SAMPLERS)}")
     base, derived, keys, plant_sets = _setup(robot, controller, duration, control_rate, mass_spread, seed)
@@ -232,6 +233,12 @@ def _check(trials: int, plants: int, held_out: int, span: float, out: str | Path
         check_file_target(out, force, argument="out")  # a folder in the way, /proc, read-only: before any trial
 
 
+def _check_weight(tv_weight: float) -> None:
+    """A NaN weight makes every cost NaN, a negative one rewards chattering: refuse both."""
+    if not (isinstance(tv_weight, int | float) and math.isfinite(tv_weight) and tv_weight >= 0):
+        raise ParameterError("tv_weight (--tv-weight)", tv_weight, "use a finite weight >= 0 [deg per N·m/s]")
+
+
 def _setup(
     robot: str, controller: str, duration: float | None, control_rate: float | None, mass_spread: float, seed: int
 ) -> tuple[Scenario, dict[str, Any], list[str], dict[str, Any]]:
@@ -241,6 +248,10 @@ def _setup(
         raise StudyError("controller", f"{controller!r} has no gains in {base.name}")
     derived = dict(base.gains[controller])
     keys = [key for key in SCALABLE_GAINS if key in derived and _scalable(derived[key])]
+    if not keys:
+        raise StudyError(
+            "controller", f"{controller} has no gain to tune in {base.name} (none of {', '.join(SCALABLE_GAINS)} > 0)"
+        )
     common = {
         "robot": robot,
         "duration": duration,
