@@ -584,3 +584,19 @@ def test_tuning_a_controller_without_a_tunable_gain_is_refused(monkeypatch) -> N
     monkeypatch.setattr(tuning, "base_scenario", without_gains)
     with pytest.raises(StudyError, match="no gain to tune"):
         tuning.tune("two_link", "pd_gravity", trials=100000, workers=0, out=None, progress=None)
+
+
+def test_min_rate_of_a_controller_never_stable_says_so_in_text_and_strict_json(tmp_path, capsys) -> None:
+    """K1 = 1e9 diverges at every rate: the search gives up at 64 × the design rate and says so."""
+    gains = tmp_path / "stiff.json"
+    gains.write_text(json.dumps({"controller": "adaptive_sliding_mode", "gains": {"K1": [1e9, 1e9]}}))
+    arguments = ("min-rate", "--robot", "two_link", "--gains", str(gains), "--duration", "0.05", "--plants", "1")
+    status, out, err = in_process(capsys, *arguments, "--workers", "0", "--figure", str(tmp_path / "f.png"))
+    assert status == 0, err
+    assert "unstable at every probed rate, up to 6.4e+05 Hz" in out and "the gains given" in out
+    status, out, _ = in_process(
+        capsys, *arguments, "--workers", "0", "--figure", str(tmp_path / "f.png"), "--force", "--json"
+    )
+    report = json.loads(out, parse_constant=lambda constant: pytest.fail(f"bare {constant} in the JSON"))
+    assert report["min_rate_hz"] is None and report["unstable_below_hz"] == 640000.0
+    assert not any(probe["stable"] for probe in report["probes"])

@@ -349,12 +349,8 @@ def _run_min_rate(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
     )
     report["figure"] = _save(analyses.plot_min_rate(report), target)
-    found = report["min_rate_hz"]
     lines = [
-        f"{args.controller} on {args.robot}: lowest stable control rate "
-        + (f"{found:.4g} Hz (unstable at {report['unstable_below_hz']:.4g} Hz)" if found else "not found")
-        if report["unstable_below_hz"] or not found
-        else f"{args.controller} on {args.robot}: stable down to {found:.4g} Hz (the lowest probed)",
+        _rate_line(args, report),
         f"  gains: {report['gains_note']}" + (f" (from {args.gains})" if args.gains else ""),
         f"  stable: no divergence and max |Δq| ≤ {report['stable_error_deg']:g}° on all {args.plants} plants "
         "(mass ±30 %, vibration seeds)",
@@ -362,6 +358,16 @@ def _run_min_rate(args: argparse.Namespace) -> int:
         f"figure: {report['figure']}",
     ]
     return _finish(report, args, lines)
+
+
+def _rate_line(args: argparse.Namespace, report: dict[str, Any]) -> str:
+    found, unstable = report["min_rate_hz"], report["unstable_below_hz"]
+    head = f"{args.controller} on {args.robot}:"
+    if found is None:
+        return f"{head} unstable at every probed rate, up to {unstable:.4g} Hz: no stable rate found"
+    if unstable is None:
+        return f"{head} stable down to {found:.4g} Hz (the lowest probed)"
+    return f"{head} lowest stable control rate {found:.4g} Hz (unstable at {unstable:.4g} Hz)"
 
 
 def _triple(text: str | None, flag: str) -> Any:

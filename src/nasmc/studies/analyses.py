@@ -206,7 +206,12 @@ def min_rate(
 
         top = float(high or design)
         stable, unstable = bisect_rate(probe, float(low or top / 64.0), top, tolerance, floor=20.0 / duration)
-    return _rate_report(robot, controller, design, used, probes, stable, unstable)
+    report = _rate_report(robot, controller, design, used, probes, stable, unstable)
+    if gains:
+        report["gains_note"] = (
+            f"the gains given (the scenario's, designed for {design:g} Hz, where not given), kept fixed"
+        )
+    return report
 
 
 def _check_rates(low: float | None, high: float | None, tolerance: float, mass_spread: float) -> None:
