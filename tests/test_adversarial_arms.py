@@ -457,3 +457,27 @@ def test_a_long_chain_whose_limits_cannot_hold_it_is_told_so(tmp_path: Path):
     assert robot.ndof == 30
     with pytest.warns(nasmc.DesignWarning, match=r"own weight alone needs .* N·m there.*<limit effort> of j\d+ in "):
         scenario(robot, derived=True, duration=0.5)
+
+
+# ---------------------------------------------------------------------------------------- names
+def test_a_joint_named_like_pinocchios_world_is_refused_by_name(tmp_path: Path):
+    """A moving joint named "universe": getJointId found the world, and every lock failed in Pinocchio."""
+    path = _edited(tmp_path, 'joint name="j0"', 'joint name="universe"')
+    with pytest.raises(nasmc.URDFError, match=r"arm.urdf:\d+: joint 'universe' has the name Pinocchio gives"):
+        nasmc.load_arm(path)
+
+
+def test_long_joint_names_stay_distinct_in_the_tables(tmp_path: Path):
+    """Names cut at 22 characters made the rows of two joints look the same."""
+    from nasmc.studies.comparison_table import format_metrics
+
+    path = arm_urdf(tmp_path / "long.urdf")
+    text = path.read_text(encoding="utf-8")
+    for i in range(3):
+        text = text.replace(f'joint name="j{i}"', f'joint name="a_very_long_common_prefix_of_joint_{i}"')
+    path.write_text(text, encoding="utf-8")
+    _, comparison = run_every_controller(nasmc.load_arm(path))
+    table = comparison.format_table().splitlines()[3:6]
+    metrics = format_metrics(comparison.rows[0].result).splitlines()[1:4]
+    for shown in ([line[23:45].strip() for line in table], [line[:22].strip() for line in metrics]):
+        assert len(set(shown)) == 3 and all(label.endswith(f"joint_{i}") for i, label in enumerate(shown)), shown

@@ -8,6 +8,8 @@ import xml.etree.ElementTree as ET
 from ..errors import ModelError
 from .urdf_numbers import UrdfDocument
 
+#: The name of Pinocchio's root joint (the fixed world); a moving URDF joint may not have it.
+PINOCCHIO_ROOT = "universe"
 #: Joint types of the URDF specification.
 URDF_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 
@@ -24,6 +26,13 @@ def check_joint(
         )
     if kind not in URDF_JOINT_TYPES:
         raise document.error(joint, f"{owner} has type {kind!r}", fix=f"use one of {', '.join(URDF_JOINT_TYPES)}")
+    if name == PINOCCHIO_ROOT and kind != "fixed":
+        raise document.error(
+            joint,
+            f"{owner} has the name Pinocchio gives the fixed world (joint 0), so locking and frame lookups "
+            "would find the world instead",
+            fix="rename the joint (e.g. universe_joint)",
+        )
     if kind in ("floating", "planar"):
         raise ModelError(
             f"{document.path}: joint {name!r} is {kind}; nasmc controls fixed-base arms with revolute, "

@@ -30,9 +30,9 @@ def format_table(comparison: Comparison) -> str:
             lines.append(f"{'':22s} {row.message}")
             continue
         for i, joint in enumerate(row.joint_names):
-            label = joint if row.error_units[i] == "deg" else f"{joint} [mm, N]"
+            label = fit(joint, 22) if row.error_units[i] == "deg" else f"{fit(joint, 14)} [mm, N]"
             lines.append(
-                f"{row.controller if i == 0 else '':22s} {label[:22]:22s} "
+                f"{row.controller if i == 0 else '':22s} {label:22s} "
                 f"{row.err_max_deg[i]:9.4f} {row.err_rms_deg[i]:9.4f} {row.tau_rms_nm[i]:9.3f} "  # type: ignore[index]
                 f"{_fraction(row.tau_peak_fraction[i]):>8s} {row.tau_variation_nm_per_s[i]:10.1f} "  # type: ignore[index]
                 f"{100 * row.saturation_fraction[i]:6.1f}"  # type: ignore[index]
@@ -51,6 +51,18 @@ def format_table(comparison: Comparison) -> str:
             "Controller time per call [µs]: " + ", ".join(f"{r.controller} {r.us_per_call:.1f}" for r in timed),
         ]
     return "\n".join(lines)
+
+
+def fit(name: str, width: int) -> str:
+    """A joint name in at most ``width`` characters, cut in the middle (``left_arm_…_joint_7``).
+
+    Long names often share a prefix (``a_robot_arm_joint_1``, ``a_robot_arm_joint_2``); cutting
+    their end made two rows of a table look the same.
+    """
+    if len(name) <= width:
+        return name
+    head = (width - 1) // 2
+    return f"{name[:head]}…{name[-(width - 1 - head) :]}"
 
 
 #: The columns of :func:`format_metrics`: label and format of each metric.
@@ -75,12 +87,12 @@ def format_metrics(result: Result) -> str:
     lines = [f"{'joint':22s}" + "".join(f"{label:>15s}" for label, _ in columns.values())]
     for i, name in enumerate(result.joint_names):
         # A prismatic joint's error is in mm and its force in N (the columns name a revolute's units).
-        joint = name if computed.error_units[i] == "deg" else f"{name[:15]} [mm, N]"
+        joint = fit(name, 22) if computed.error_units[i] == "deg" else f"{fit(name, 14)} [mm, N]"
         cells = []
         for key, (_, form) in columns.items():
             value = metrics[key][i]
             cells.append("from start" if key == "tau_settling_s" and value == 0 else form.format(value))
-        lines.append(f"{joint[:22]:22s}" + "".join(f"{cell:>15s}" for cell in cells))
+        lines.append(f"{joint:22s}" + "".join(f"{cell:>15s}" for cell in cells))
     if "tau_osc_hz" in metrics:
         lines.append(
             "τ osc.: the torque's largest local oscillation frequency; settling: when its 0.1 s envelope last "
