@@ -378,6 +378,10 @@ def parse_study(data: Mapping[str, Any] | Study) -> Study:
     if not isinstance(factors_data, Mapping):
         raise StudyError("factors", "must be a table of factor names")
     factors = [_factor(name, spec) for name, spec in _flatten(factors_data)]
+    names = [factor.name for factor in factors]
+    twice = sorted({name for name in names if names.count(name) > 1})
+    if twice:
+        raise StudyError(f"factors.{twice[0]}", "given twice (as a nested table and as a dotted name); give it once")
     controllers = _controllers(data, factors)
     factors = [factor for factor in factors if factor.name != "controller"]
     samples = data.get("samples")
