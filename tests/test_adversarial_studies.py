@@ -186,6 +186,19 @@ def test_a_study_too_large_to_hold_is_refused_before_allocating(change, key) -> 
     assert peak < 20_000_000, f"{peak / 1e6:.0f} MB allocated to refuse it"
 
 
+@pytest.mark.parametrize(
+    "options",
+    [{"mass": (0.5,)}, {"mass": None}, {"payload": (0.0, 1.0, 2.7)}, {"seeds": 2.5}, {"seeds": 0}],
+)
+def test_robustness_map_refuses_a_malformed_grid_by_its_parameter(options) -> None:
+    from nasmc.errors import ParameterError
+    from nasmc.studies.analyses import robustness_map
+
+    with pytest.raises(ParameterError) as raised:
+        robustness_map("two_link", duration=0.05, workers=0, progress=None, **options)
+    assert raised.value.argument == next(iter(options))
+
+
 def test_a_factor_for_a_body_the_arm_has_not_is_refused_naming_the_bodies() -> None:
     with pytest.raises(StudyError, match="the bodies are joint1, joint2") as raised:
         study({**TINY, "factors": {"mass_scale": {"wrist": [1.1]}}}, workers=0, progress=None)

@@ -46,6 +46,9 @@ STUDY_FLAGS: dict[str, dict[str, str]] = {
         "factors.payload_mass": "--payload",
         "factors.vibration_seed": "--seeds",
         "control_rate": "--rate",
+        "mass": "--mass",
+        "payload": "--payload",
+        "seeds": "--seeds",
     },
     "tune": {"robot": "--robot", "controller": "--controller", "controllers": "--controller", "control_rate": "--rate"},
 }

@@ -92,8 +92,7 @@ def paper_monte_carlo(
     """
     from . import paper
 
-    if not 0 <= mass_spread < 1:
-        raise ParameterError("mass_spread", mass_spread, "use a fraction in [0, 1), e.g. 0.3 for ±30 %")
+    _check_spread(mass_spread)
     definition = {
         "name": "paper Monte Carlo",
         "robot": "two_link",
@@ -223,7 +222,11 @@ def _check_rates(low: float | None, high: float | None, tolerance: float, mass_s
         raise ParameterError("low", low, f"must be below high = {high:g} Hz (the bisection's bracket)")
     if not (isinstance(tolerance, int | float) and math.isfinite(tolerance) and tolerance > 0):
         raise ParameterError("tolerance", tolerance, "use a positive relative width, e.g. 0.05")
-    if not (isinstance(mass_spread, int | float) and 0 <= mass_spread < 1):
+    _check_spread(mass_spread)
+
+
+def _check_spread(mass_spread: float) -> None:
+    if isinstance(mass_spread, bool) or not (isinstance(mass_spread, int | float) and 0 <= mass_spread < 1):
         raise ParameterError("mass_spread", mass_spread, "use a fraction in [0, 1), e.g. 0.3 for ±30 %")
 
 
@@ -349,9 +352,13 @@ def robustness_map(
         ``{"command", "robot", "mass", "payload", "controllers", "worst_err_deg": {controller:
         [[value per payload] per mass]}, "diverged": {...}, ...}``; a diverged cell is null.
     """
+    mass = _grid_triple("mass", mass)
+    payload = None if payload is None else _grid_triple("payload", payload)
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise ParameterError("seeds", seeds, "use a whole number of vibration seeds per cell >= 1")
     probe = parse_study({"robot": robot, "duration": duration, "control_rate": control_rate})
     scenario = base_scenario(probe)
-    names = list(controllers or scenario.controller_names)
+    names = [controllers] if isinstance(controllers, str) else list(controllers or scenario.controller_names)
     if payload is None:
         heaviest = 2.0 * (
             scenario.payload.mass if scenario.payload else 0.1 * float(scenario.model.parameters[0::10].sum())
@@ -391,6 +398,17 @@ def robustness_map(
         "seconds": result.seconds,
         "workers": result.workers,
     }
+
+
+def _grid_triple(name: str, value: Any) -> tuple[float, float, int]:
+    """(low, high, count) of a grid axis, refused unless two numbers and a whole count."""
+    try:
+        low, high, count = value
+        if isinstance(count, bool) or float(count) != int(count):
+            raise ValueError(count)
+        return float(low), float(high), int(count)
+    except (TypeError, ValueError, OverflowError):
+        raise ParameterError(name, value, "give (low, high, count): two numbers and a whole number of points") from None
 
 
 def _worst_grids(
