@@ -617,3 +617,38 @@ def test_min_rate_of_a_controller_never_stable_says_so_in_text_and_strict_json(t
     report = json.loads(out, parse_constant=lambda constant: pytest.fail(f"bare {constant} in the JSON"))
     assert report["min_rate_hz"] is None and report["unstable_below_hz"] == 640000.0
     assert not any(probe["stable"] for probe in report["probes"])
+
+
+@contextlib.contextmanager
+def dask_server_not_a_scheduler() -> Iterator[str]:
+    """A real Dask server (distributed.core.Server, as a worker or nanny is one) on a loopback port."""
+    import asyncio
+
+    from distributed.core import Server
+
+    loop = asyncio.new_event_loop()
+    ready: dict[str, object] = {}
+
+    async def start() -> None:
+        server = Server({})
+        await server.listen("tcp://127.0.0.1:0")
+        ready["server"] = server
+
+    thread = threading.Thread(target=loop.run_forever, daemon=True)
+    thread.start()
+    asyncio.run_coroutine_threadsafe(start(), loop).result(timeout=10)
+    server = ready["server"]
+    try:
+        yield server.address  # type: ignore[attr-defined]
+    finally:
+        asyncio.run_coroutine_threadsafe(server.close(), loop).result(timeout=10)  # type: ignore[attr-defined]
+        loop.call_soon_threadsafe(loop.stop)
+        thread.join(timeout=10)
+
+
+def test_a_scheduler_address_of_another_dask_server_says_it_is_not_a_scheduler(tmp_path, quick_connect) -> None:
+    with dask_server_not_a_scheduler() as address:
+        with pytest.raises(ClusterError, match="is a Dask Server, not a scheduler") as raised:
+            study(TINY, tmp_path / "s", scheduler=address, progress=None)
+    assert address in str(raised.value) and "nothing ran" in str(raised.value)
+    assert not (tmp_path / "s").exists()

@@ -263,12 +263,16 @@ def _handshake(address: str) -> None:
     except (OSError, ValueError, TypeError) as error:
         raise ClusterError(address, f"cannot be reached ({type(error).__name__}: {error}); nothing ran") from None
 
-    async def exchange() -> None:
+    async def exchange() -> Any:
         comm = await asyncio.wait_for(dask_connect(address, timeout=CONNECT_TIMEOUT), CONNECT_TIMEOUT)
-        await comm.close()
+        try:  # what kind of Dask server is it?
+            await comm.write({"op": "identity", "reply": True})
+            return await asyncio.wait_for(comm.read(), CONNECT_TIMEOUT)
+        finally:
+            await comm.close()
 
     try:
-        asyncio.run(exchange())
+        identity = asyncio.run(exchange())
     except TimeoutError:
         raise ClusterError(
             address,
@@ -283,3 +287,10 @@ def _handshake(address: str) -> None:
             f"what listens there does not speak Dask's protocol ({type(error).__name__}); "
             "check the address and port; nothing ran",
         ) from None
+    kind = identity.get("type") if isinstance(identity, dict) else None
+    if kind != "Scheduler":
+        raise ClusterError(
+            address,
+            f"is a Dask {kind or 'server'}, not a scheduler; give the scheduler's address (the tcp://HOST:PORT "
+            "that `dask scheduler` prints); nothing ran",
+        )
