@@ -481,3 +481,22 @@ def test_long_joint_names_stay_distinct_in_the_tables(tmp_path: Path):
     metrics = format_metrics(comparison.rows[0].result).splitlines()[1:4]
     for shown in ([line[23:45].strip() for line in table], [line[:22].strip() for line in metrics]):
         assert len(set(shown)) == 3 and all(label.endswith(f"joint_{i}") for i, label in enumerate(shown)), shown
+
+
+def test_meshes_are_loaded_with_the_same_triangles_in_a_cheaper_tree():
+    """The visual meshes are built into OBB trees (faster to load than coal's default OBBRSS), same triangles."""
+    coal = pytest.importorskip("coal")
+    from nasmc.model.urdf import example_robot_data_share
+
+    if example_robot_data_share() is None:
+        pytest.skip("example-robot-data is not installed")
+    robot = nasmc.Robot.example("ur5")
+    default = pin.buildGeomFromUrdf(
+        robot.model, robot.urdf_path, pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs)
+    )
+    meshes = [g for g in robot.visual_model.geometryObjects if isinstance(g.geometry, coal.BVHModelBase)]
+    assert meshes and all(isinstance(g.geometry, coal.BVHModelOBB) for g in meshes)
+    for ours in meshes:
+        theirs = default.geometryObjects[default.getGeometryId(ours.name)].geometry
+        np.testing.assert_array_equal(ours.geometry.vertices(), theirs.vertices())
+        assert ours.geometry.num_tris == theirs.num_tris

@@ -119,7 +119,9 @@ def load_urdf_model(
     try:
         with warnings.catch_warnings(), _captured_stderr():
             warnings.simplefilter("ignore")
-            visual_model = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL, package_dirs=dirs)
+            visual_model = pin.buildGeomFromUrdf(
+                model, str(path), pin.GeometryType.VISUAL, package_dirs=dirs, mesh_loader=_mesh_loader()
+            )
     except Exception as error:
         warnings.warn(
             f"{path}: visual geometry not loaded ({_first_line(error)}); the robot has no visuals (its dynamics "
@@ -130,6 +132,22 @@ def load_urdf_model(
         )
         visual_model = None
     return model, visual_model, tuple(dirs)
+
+
+def _mesh_loader() -> object | None:
+    """A mesh loader that builds a cheaper bounding-volume tree (OBB) around each mesh's triangles.
+
+    The visual geometry is only drawn (nasmc checks no collisions), and building coal's default
+    tree (OBBRSS) was most of loading a URDF with large meshes: baxter's 28 Collada meshes took
+    2.3 s, 1.5 s with OBB. The triangles are the same; OBB is the cheapest tree whose model coal's
+    Python binding exposes (an AABB tree comes back as a bare CollisionGeometry, which Pinocchio's
+    meshcat viewer cannot draw). None (Pinocchio's default) without coal.
+    """
+    try:
+        import coal
+    except ImportError:
+        return None
+    return coal.MeshLoader(coal.NODE_TYPE.BV_OBB)
 
 
 def urdf_file(path: object) -> Path:
