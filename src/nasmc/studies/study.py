@@ -190,8 +190,9 @@ def _run_study(
 
         def finished(_: int, batch_rows: list[dict[str, Any]]) -> None:
             if folder is not None:
-                folder.write_part(batch_rows)
-            rows.extend(batch_rows)
+                folder.write_part(batch_rows)  # the table is read back from the parts: no copy kept here
+            else:
+                rows.extend(batch_rows)
             failed = sum(row["status"] != "ok" for row in batch_rows)
             phase.advance(len(batch_rows), failed)
             if callable(progress):

@@ -90,10 +90,10 @@ KEYS = (
 #: Keys of a factor's range table.
 RANGE_KEYS = ("low", "high", "count", "log", "values")
 #: The most runs a study may have (sample points × controllers). Every run's spec is built before
-#: the first batch goes out (some 0.4 kB each) and the table holds a row per run, so a study far
-#: larger than this would allocate gigabytes before running anything; split it into studies with
-#: different seeds instead.
-MAX_RUNS = 1_000_000
+#: the first batch goes out (some 0.4 kB each, 85 MB for 200 000 runs) and the final table holds a
+#: row per run (some 0.5 kB on the two-link arm, more on longer arms), so a study far larger than
+#: this would allocate gigabytes; split it into studies with different seeds instead.
+MAX_RUNS = 250_000
 #: The largest study file read [bytes]; a definition is a few lines, never megabytes.
 MAX_FILE_BYTES = 1_000_000
 #: Suffixes of study files, and the format each is read as.
