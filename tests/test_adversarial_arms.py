@@ -500,3 +500,27 @@ def test_meshes_are_loaded_with_the_same_triangles_in_a_cheaper_tree():
         theirs = default.geometryObjects[default.getGeometryId(ours.name)].geometry
         np.testing.assert_array_equal(ours.geometry.vertices(), theirs.vertices())
         assert ours.geometry.num_tris == theirs.num_tris
+
+
+def test_a_non_ascii_arms_result_saves_loads_and_writes_csv(tmp_path: Path):
+    """to_csv wrote Latin-1 (NumPy's default): a joint named 肘 raised UnicodeEncodeError."""
+    import csv
+
+    from nasmc.studies.compare import run_controller
+
+    parts = ['<link name="basé"/>', link("épaule"), joint("épaule_j", "basé", "épaule", axis="0 0 1")]
+    parts += [link("coude_肘"), joint("肘_joint", "épaule", "coude_肘")]
+    path = tmp_path / "bras.urdf"
+    path.write_text(f'<robot name="bras_été">{"".join(parts)}</robot>', encoding="utf-8")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", nasmc.NasmcWarning)
+        chosen = scenario(nasmc.load_arm(path), derived=True, duration=DURATION)
+    result = run_controller(chosen, "adaptive_sliding_mode")
+    loaded = nasmc.Result.load(result.save(tmp_path / "run.npz"))
+    assert loaded.joint_names == ["épaule_j", "肘_joint"]
+    np.testing.assert_array_equal(loaded.metrics().err_max_deg, result.metrics().err_max_deg)
+    with open(loaded.to_csv(tmp_path / "run.csv"), encoding="utf-8", newline="") as handle:
+        rows = list(csv.reader(handle))
+    assert rows[0][:3] == ["t", "q[épaule_j]", "q[肘_joint]"]
+    assert any("·" in name for name in rows[0])  # the parameter names' "·", in UTF-8
+    np.testing.assert_allclose(np.array(rows[1:], dtype=float)[:, 2], result.q[:, 1], rtol=1e-9)

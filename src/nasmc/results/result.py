@@ -186,7 +186,9 @@ class Result:
         _write(
             path,
             overwrite,
-            lambda handle: np.savetxt(handle, table, delimiter=",", header=",".join(header), comments="", fmt="%.10g"),
+            lambda handle: np.savetxt(
+                handle, table, delimiter=",", header=",".join(header), comments="", fmt="%.10g", encoding="utf-8"
+            ),  # NumPy's default is Latin-1: a joint named 肘 raised, and "·" of parameter names was not UTF-8
         )
         return path
 
