@@ -196,9 +196,7 @@ class Robot:
                 a pseudo-inertia matrix that is not positive semi-definite).
         """
         theta = self._check_array("theta", theta, (self.parameter_count,))
-        # A body whose URDF inertia already breaks the triangle inequality (loaded with an
-        # InertiaWarning) is not refused again in its plants (scaled, with a payload).
-        tolerated = _inconsistent(self.parameters.reshape(self.body_count, 10))
+        tolerated = _inconsistent(self.parameters.reshape(self.body_count, 10))  # the URDF's own, warned
         _check_physical(theta.reshape(self.body_count, 10), self.body_names, tolerated)
         model = pin.Model(self._model)
         for body in range(self.body_count):
@@ -555,7 +553,9 @@ def _inconsistent(bodies: NDArray[np.float64]) -> set[int]:
 def _check_physical(bodies: NDArray[np.float64], names: Sequence[str], tolerated: Iterable[int] = ()) -> None:
     """Refuse parameters that no rigid body can have; ``bodies`` holds one body's ten per row.
 
-    ``tolerated`` bodies are not checked for consistency (the URDF's own are already not).
+    ``tolerated`` bodies are not checked for consistency: a body whose URDF inertia already
+    breaks the triangle inequality (loaded with an InertiaWarning) is not refused again in its
+    plants (scaled, with a payload).
     """
     for mass, name in zip(bodies[:, 0], names, strict=True):
         if mass < 0:

@@ -14,6 +14,22 @@ PINOCCHIO_ROOT = "universe"
 URDF_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 
 
+def _check_kind_and_name(document: UrdfDocument, joint: ET.Element, name: str, kind: str) -> None:
+    """Refuse a floating or planar joint, and a moving joint named like Pinocchio's root (joint 0)."""
+    if kind in ("floating", "planar"):
+        raise ModelError(
+            f"{document.path}: joint {name!r} is {kind}; nasmc controls fixed-base arms with revolute, "
+            "continuous and prismatic joints: make it fixed, or describe the arm from its base link on"
+        )
+    if name == PINOCCHIO_ROOT and kind != "fixed":
+        raise document.error(
+            joint,
+            f"joint {name!r} has the name Pinocchio gives the fixed world (joint 0), so locking and frame lookups "
+            "would find the world instead",
+            fix="rename the joint (e.g. universe_joint)",
+        )
+
+
 def check_joint(
     document: UrdfDocument, joint: ET.Element, name: str, links: dict[str, ET.Element]
 ) -> tuple[str, str, str]:
@@ -26,18 +42,7 @@ def check_joint(
         )
     if kind not in URDF_JOINT_TYPES:
         raise document.error(joint, f"{owner} has type {kind!r}", fix=f"use one of {', '.join(URDF_JOINT_TYPES)}")
-    if name == PINOCCHIO_ROOT and kind != "fixed":
-        raise document.error(
-            joint,
-            f"{owner} has the name Pinocchio gives the fixed world (joint 0), so locking and frame lookups "
-            "would find the world instead",
-            fix="rename the joint (e.g. universe_joint)",
-        )
-    if kind in ("floating", "planar"):
-        raise ModelError(
-            f"{document.path}: joint {name!r} is {kind}; nasmc controls fixed-base arms with revolute, "
-            "continuous and prismatic joints: make it fixed, or describe the arm from its base link on"
-        )
+    _check_kind_and_name(document, joint, name, kind)
     ends = {}
     for end in ("parent", "child"):
         element = joint.find(end)
