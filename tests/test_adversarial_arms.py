@@ -90,6 +90,16 @@ def test_a_one_joint_arm_runs_every_controller(tmp_path: Path, kind: str):
     assert comparison.rows[0].error_units == (("mm",) if kind == "prismatic" else ("deg",))
 
 
+def test_a_one_joint_arms_regressor_is_a_row(tmp_path: Path, rng: np.random.Generator):
+    """Pinocchio returns a one-row regressor as a vector: Slotine–Li's θ̂ went NaN on the plain path."""
+    robot = nasmc.load_arm(arm_urdf(tmp_path / "one.urdf", 1, axes=["0 1 0"]))
+    for _ in range(5):
+        q, dq, ddq = rng.uniform(-1.5, 1.5, (3, 1))
+        regressor = robot.regressor(q, dq, dq, ddq)
+        assert regressor.shape == (1, 10)
+        np.testing.assert_allclose(regressor @ robot.parameters, robot.inverse_dynamics(q, dq, ddq), atol=1e-12)
+
+
 def test_a_mimic_pair_after_one_joint_leaves_a_one_joint_arm(tmp_path: Path):
     """A <mimic> pair is the end effector, locked together; what is left is one joint."""
     mimic = joint("j2", "l1", "l2").replace("</joint>", '<mimic joint="j1" multiplier="2" offset="0.1"/></joint>')

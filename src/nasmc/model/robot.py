@@ -419,7 +419,7 @@ class Robot:
         result = w1 * first  # a new array: Pinocchio reuses its buffer on the next call
         second = pin.computeJointTorqueRegressor(self._model, self._data, cfg, a2 * dq + b2 * dq_r, ddq_r)
         result += w2 * second
-        return result
+        return result.reshape(self._model.nv, -1)  # one joint: Pinocchio's one-row regressor is a vector
 
     def base_parameters(self, samples: int = 40, seed: int = 0, tolerance: float = 1e-8) -> BaseParameters:
         """The identifiable (base) parameter combinations, found by pivoted QR.
