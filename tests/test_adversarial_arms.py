@@ -534,3 +534,12 @@ def test_a_non_ascii_arms_result_saves_loads_and_writes_csv(tmp_path: Path):
     assert rows[0][:3] == ["t", "q[épaule_j]", "q[肘_joint]"]
     assert any("·" in name for name in rows[0])  # the parameter names' "·", in UTF-8
     np.testing.assert_allclose(np.array(rows[1:], dtype=float)[:, 2], result.q[:, 1], rtol=1e-9)
+
+
+def test_an_axis_that_is_not_a_unit_vector_is_normalised(tmp_path: Path):
+    """<axis xyz="0 0 5"> is the same joint as "0 0 1" (not a 5 × faster one)."""
+    unit = nasmc.Robot.from_urdf(arm_urdf(tmp_path / "unit.urdf", axes=["0 0 1", "0 1 0", "0.6 0.8 0"]))
+    long = nasmc.Robot.from_urdf(arm_urdf(tmp_path / "long.urdf", axes=["0 0 5", "0 0.3 0", "3 4 0"]))
+    q = np.array([0.3, -0.2, 0.5])
+    np.testing.assert_allclose(long.mass_matrix(q), unit.mass_matrix(q), atol=1e-14)
+    np.testing.assert_allclose(long.gravity(q), unit.gravity(q), atol=1e-13)
