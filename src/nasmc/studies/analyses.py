@@ -352,10 +352,7 @@ def robustness_map(
         ``{"command", "robot", "mass", "payload", "controllers", "worst_err_deg": {controller:
         [[value per payload] per mass]}, "diverged": {...}, ...}``; a diverged cell is null.
     """
-    mass = _grid_triple("mass", mass)
-    payload = None if payload is None else _grid_triple("payload", payload)
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise ParameterError("seeds", seeds, "use a whole number of vibration seeds per cell >= 1")
+    mass, payload = _map_axes(mass, payload, seeds)
     probe = parse_study({"robot": robot, "duration": duration, "control_rate": control_rate})
     scenario = base_scenario(probe)
     names = [controllers] if isinstance(controllers, str) else list(controllers or scenario.controller_names)
@@ -398,6 +395,13 @@ def robustness_map(
         "seconds": result.seconds,
         "workers": result.workers,
     }
+
+
+def _map_axes(mass: Any, payload: Any, seeds: Any) -> tuple[tuple[float, float, int], Any]:
+    """The map's checked mass and payload axes; refuses a seed count that is not a whole number >= 1."""
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise ParameterError("seeds", seeds, "use a whole number of vibration seeds per cell >= 1")
+    return _grid_triple("mass", mass), None if payload is None else _grid_triple("payload", payload)
 
 
 def _grid_triple(name: str, value: Any) -> tuple[float, float, int]:

@@ -181,8 +181,7 @@ def tune(
     """
     import optuna
 
-    _check(trials, plants, held_out, span, out, force)
-    _check_weight(tv_weight)
+    _check(trials, plants, held_out, span, out, force, tv_weight)
     if sampler not in SAMPLERS:
         raise ParameterError("sampler (--sampler)", sampler, f"use one of {', '.join(SAMPLERS)}")
     base, derived, keys, plant_sets = _setup(robot, controller, duration, control_rate, mass_spread, seed)
@@ -221,7 +220,9 @@ def tune(
     return _tune_report(locals(), search, feasible, out, force)
 
 
-def _check(trials: int, plants: int, held_out: int, span: float, out: str | Path | None, force: bool) -> None:
+def _check(
+    trials: int, plants: int, held_out: int, span: float, out: str | Path | None, force: bool, tv_weight: float = 0.0
+) -> None:
     counts = {"trials (--trials)": trials, "plants (--plants)": plants, "held_out (--held-out)": held_out}
     for name, count in counts.items():
         if not isinstance(count, int) or count < 1:
@@ -229,6 +230,7 @@ def _check(trials: int, plants: int, held_out: int, span: float, out: str | Path
     if not (isinstance(span, int | float) and math.isfinite(span) and span > 1):
         fix = "use a finite number > 1: each gain's factor lies in [1/span, span]"
         raise ParameterError("span (--span)", span, fix)
+    _check_weight(tv_weight)
     if out is not None:
         check_file_target(out, force, argument="out")  # a folder in the way, /proc, read-only: before any trial
 
