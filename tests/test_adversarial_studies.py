@@ -454,6 +454,7 @@ def test_a_silly_number_of_workers_is_refused_before_any_process_starts(tmp_path
         (("robustness-map", "--robot", "two_link", "--seeds", "0"), ("--seeds",)),
         (("robustness-map", "--robot", "two_link", "--controllers", "sliding"), ("--controllers", "sliding_mode")),
         (("monte-carlo", "--samples", "1000000000"), ("--samples", "over the limit")),
+        (("tune", "--robot", "two_link", "--trials", "100000", "--held-out", "1000000000"), ("--held-out", "250,000")),
         (("monte-carlo", "--mass-spread", "nan"), ("--mass-spread",)),
         (("sweep", "--robot", "two_link", "--mass", "nan:1"), ("--mass (low)", "finite")),
         (("sweep", "--robot", "two_link", "--mass", "1.3:0.7"), ("--mass", "empty range")),
@@ -462,11 +463,11 @@ def test_a_silly_number_of_workers_is_refused_before_any_process_starts(tmp_path
     ],
 )
 def test_analysis_flags_are_refused_by_the_flag_typed(tmp_path, capsys, arguments, fragments) -> None:
-    out = ("--out", str(tmp_path / "s")) if arguments[0] in ("sweep", "monte-carlo", "robustness-map") else ()
+    out = ("--out", str(tmp_path / ("s" if arguments[0] != "tune" else "g.json"))) if arguments[0] != "min-rate" else ()
     figure = ("--figure", str(tmp_path / "f.png")) if arguments[0] != "sweep" else ()
     status, _, err = in_process(capsys, *arguments, *out, *figure, "--workers", "0")
     assert_refused(status, err, *fragments)
-    assert not (tmp_path / "s").exists() and not (tmp_path / "f.png").exists()
+    assert os.listdir(tmp_path) == []
 
 
 def test_gains_of_another_robot_or_not_json_name_the_gains_flag(tmp_path, capsys) -> None:

@@ -33,7 +33,7 @@ from ..common.progress import Progress
 from ..errors import ParameterError, StudyError
 from .cluster import Runner, connect
 from .study import study
-from .study_definition import SCALABLE_GAINS, parse_study
+from .study_definition import MAX_RUNS, SCALABLE_GAINS, parse_study
 from .study_worker import base_scenario
 
 if TYPE_CHECKING:
@@ -225,8 +225,8 @@ def _check(
 ) -> None:
     counts = {"trials (--trials)": trials, "plants (--plants)": plants, "held_out (--held-out)": held_out}
     for name, count in counts.items():
-        if not isinstance(count, int) or count < 1:
-            raise ParameterError(name, count, "use a whole number >= 1")
+        if not isinstance(count, int) or not 1 <= count <= MAX_RUNS:  # held_out is run last: refuse it now
+            raise ParameterError(name, count, f"use a whole number from 1 to {MAX_RUNS:,}")
     if not (isinstance(span, int | float) and math.isfinite(span) and span > 1):
         fix = "use a finite number > 1: each gain's factor lies in [1/span, span]"
         raise ParameterError("span (--span)", span, fix)
