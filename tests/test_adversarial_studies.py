@@ -653,3 +653,36 @@ def test_a_scheduler_address_of_another_dask_server_says_it_is_not_a_scheduler(t
             study(TINY, tmp_path / "s", scheduler=address, progress=None)
     assert address in str(raised.value) and "nothing ran" in str(raised.value)
     assert not (tmp_path / "s").exists()
+
+
+def test_out_inside_a_read_only_filesystem_is_refused_before_anything_runs(capsys) -> None:
+    from adversarial import small_filesystem
+
+    with small_filesystem("2m", read_only=True) as point:
+        status, _, err = in_process(capsys, *SWEEP, "--workers", "0", "--out", str(point / "inside" / "s"))
+        assert_refused(status, err, str(point), "choose a folder")  # read-only (as root: permission denied)
+        assert os.listdir(point) == []
+
+
+def test_a_disk_that_fills_mid_study_keeps_whole_parts_and_the_study_resumes(tmp_path, capsys) -> None:
+    """ENOSPC at some part: one line, exit 2, every part on disk whole; freed, resume gives the full table."""
+    from adversarial import small_filesystem
+
+    definition = {**TINY, "samples": 80}
+    (tmp_path / "study.json").write_text(json.dumps(definition))
+    with small_filesystem("1200k") as point:
+        (point / "ballast").write_bytes(b"\0" * 100_000)
+        arguments = ("sweep", str(tmp_path / "study.json"), "--workers", "0", "--out", str(point / "s"))
+        status, _, err = in_process(capsys, *arguments)
+        assert_refused(status, err, "no space left on device")
+        parts = sorted((point / "s" / "parts").glob("*.parquet"))
+        assert 0 < len(parts) < 80
+        assert all(len(pd.read_parquet(part)) == 1 for part in parts)  # none half-written
+        assert_no_leftovers(point)
+        (point / "ballast").unlink()
+        for part in parts[3:]:  # room for resuming (1 MB free): those runs go again
+            part.unlink()
+        bigger = {**definition, "batch_size": 40}  # fewer parts; the batch size is not part of the study
+        resumed = study(bigger, point / "s", workers=0, progress=None, resume=True)
+    whole = study(definition, workers=0, progress=None)
+    pd.testing.assert_frame_equal(comparable(resumed.table), comparable(whole.table), check_exact=True)
