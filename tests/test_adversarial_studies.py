@@ -674,7 +674,7 @@ def test_a_disk_that_fills_mid_study_keeps_whole_parts_and_the_study_resumes(tmp
         (point / "ballast").write_bytes(b"\0" * 100_000)
         arguments = ("sweep", str(tmp_path / "study.json"), "--workers", "0", "--out", str(point / "s"))
         status, _, err = in_process(capsys, *arguments)
-        assert_refused(status, err, "no space left on device")
+        assert_refused(status, err, "no space left on device", f"continue with --resume {point / 's'}")
         parts = sorted((point / "s" / "parts").glob("*.parquet"))
         assert 0 < len(parts) < 80
         assert all(len(pd.read_parquet(part)) == 1 for part in parts)  # none half-written

@@ -7,7 +7,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..errors import Interrupted, ParameterError, StudyError
+from ..common.output import OutputBusyError
+from ..errors import Interrupted, OutputError, ParameterError, StudyError
 from .common import CONTROLLER_NAMES, add_command, json_report
 
 #: Per command, the study keys and function parameters its flags set, so that an error about one
@@ -183,12 +184,22 @@ def _run_sweep(args: argparse.Namespace) -> int:
         )
     except (KeyboardInterrupt, Interrupted) as stopped:
         return interrupted_study("nasmc sweep", out, stopped, f"--resume {out}")
+    except OutputError as error:  # a full disk mid-study: the finished batches are kept
+        if isinstance(error, OutputBusyError) or not _has_parts(out):
+            raise
+        problem = str(error).removeprefix(f"cannot write {error.path}: ")
+        raise OutputError(error.path, problem, f"the finished batches are kept: continue with --resume {out}") from None
     if args.json:
         summary = result.summary()
         print(json_report(args, summary.pop("robot"), summary.pop("scenario"), **summary))
         return 0
     print(format_summary(result))
     return 0
+
+
+def _has_parts(out: Any) -> bool:
+    parts = Path(out) / "parts"
+    return parts.is_dir() and any(parts.glob("*.parquet"))
 
 
 def interrupted_study(label: str, out: Any, stopped: BaseException, resume: str) -> int:
@@ -199,13 +210,12 @@ def interrupted_study(label: str, out: Any, stopped: BaseException, resume: str)
     unfinished outputs were removed.
     """
     import signal
-    from pathlib import Path
 
     number = stopped.signal_number if isinstance(stopped, Interrupted) else int(signal.SIGINT)
     name = signal.Signals(number).name
-    parts = Path(out) / "parts"
-    kept = parts.is_dir() and any(parts.glob("*.parquet"))
-    where = f"; the finished batches are in {out}, continue with {resume}" if kept else "; nothing was written"
+    where = (
+        f"; the finished batches are in {out}, continue with {resume}" if _has_parts(out) else "; nothing was written"
+    )
     print(f"{label}: interrupted ({name}){where}", file=sys.stderr)
     return 128 + number
 
