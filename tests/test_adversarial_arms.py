@@ -543,3 +543,25 @@ def test_an_axis_that_is_not_a_unit_vector_is_normalised(tmp_path: Path):
     q = np.array([0.3, -0.2, 0.5])
     np.testing.assert_allclose(long.mass_matrix(q), unit.mass_matrix(q), atol=1e-14)
     np.testing.assert_allclose(long.gravity(q), unit.gravity(q), atol=1e-13)
+
+
+def test_a_run_of_an_arm_with_locked_joints_animates_from_its_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    """`nasmc run --robot FILE` then `nasmc animate`: the URDF was reloaded without the gripper and
+    side-branch locks, and every arm with a gripper was refused ("the robot has 5 joints, the result 3")."""
+    from nasmc.cli import main
+
+    finger = joint(
+        "finger_joint", "l2", "finger", "prismatic", "0 1 0", 'lower="0" upper="0.04" effort="20" velocity="0.1"'
+    )
+    wheel = joint("wheel_joint", "base", "wheel", "continuous", "1 0 0", 'effort="5" velocity="9"')
+    extra = [link("finger", 0.05, (1e-5, 0, 0, 1e-5, 0, 1e-5)), finger, link("wheel"), wheel]
+    path = arm_urdf(tmp_path / "arm.urdf", extra=extra)
+    out = tmp_path / "run"
+    argv = ["run", "--robot", str(path), "--lock", "wheel_joint=0.5", "--duration", "0.1", "--out", str(out)]
+    assert main(argv) == 0
+    result = nasmc.Result.load(out / "result.npz")
+    assert result.meta["locked_joints"] == {"wheel_joint": 0.5, "finger_joint": 0.0}
+    assert result.meta["tip"] == "l2"
+    page = tmp_path / "arm.html"
+    assert main(["animate", str(out / "result.npz"), "-o", str(page)]) == 0, capsys.readouterr().err
+    assert page.is_file()

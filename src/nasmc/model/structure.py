@@ -288,10 +288,13 @@ def check_lock_positions(path: str | Path, positions: dict[str, float]) -> None:
     """
     _, joints, _ = read_joints(path)
     by_name = {joint.name: joint for joint in joints}
+    mimic = {joint.name: joint.mimic[0] for joint in joints if joint.mimic is not None and joint.moving}
     for name, value in positions.items():
         info = by_name.get(name)
         if info is None or info.kind not in ("revolute", "prismatic") or not isinstance(value, int | float):
             continue  # unknown names and non-numbers are refused where the lock is made
+        if mimic.get(name) in positions:
+            continue  # a follower locked with its master: its position is the master's to set
         tolerance = 1e-9 * max(1.0, abs(info.lower), abs(info.upper))
         if info.lower - tolerance <= value <= info.upper + tolerance:
             continue

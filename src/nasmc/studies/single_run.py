@@ -68,6 +68,8 @@ def simulate_scenario(
     Raises:
         SimulationError: The run diverged.
     """
+    # What reloads the arm for its animation: the joints locked around it and its tool frame.
+    arm = {"locked_joints": dict(scenario.model.locked_joints), "tip": scenario.model.tip}
     return simulate(
         scenario.plant,
         controller,
@@ -79,7 +81,7 @@ def simulate_scenario(
         plant_changes=scenario.plant_changes,
         sensor=sensor,
         progress=progress,
-        meta=meta,
+        meta={**arm, **(meta or {})},
     )
 
 

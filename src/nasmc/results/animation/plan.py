@@ -99,7 +99,13 @@ def robot_for(result: Result) -> Robot:
                 raise RobotNotFoundError(
                     f"the result's robot {name!r} was loaded from {urdf_path}, which is gone; {fix}"
                 )
-            robot = Robot.from_urdf(urdf_path, gravity=float(meta.get("gravity", 9.81)), name=name)
+            robot = Robot.from_urdf(
+                urdf_path,
+                gravity=float(meta.get("gravity", 9.81)),
+                name=name,
+                locked_joints=meta.get("locked_joints") or {},  # the arm of a URDF: grippers, side branches
+                tip=meta.get("tip"),
+            )
         else:
             raise RobotNotFoundError(
                 f"the result names no known robot (robot={name!r}, no urdf_path in its metadata); {fix}"
