@@ -199,6 +199,33 @@ def test_robustness_map_refuses_a_malformed_grid_by_its_parameter(options) -> No
     assert raised.value.argument == next(iter(options))
 
 
+def test_a_definition_written_with_numpy_is_the_same_study_as_in_plain_numbers() -> None:
+    """NumPy scalars, arrays and tuples (a Python user's usual types) give the same digest and runs."""
+    import numpy as np
+
+    plain = {
+        **TINY,
+        "samples": 3,
+        "seed": 4,
+        "factors": {"mass_scale": {"low": 0.7, "high": 1.3, "count": 2}, "delay_steps": [0, 1]},
+        "gains": {"pd_gravity": {"Kp": [400.0, 300.0]}},
+    }
+    numpy = {
+        **plain,
+        "samples": np.int64(3),
+        "seed": np.uint32(4),
+        "controllers": ("pd_gravity",),
+        "factors": {
+            "mass_scale": {"low": np.float64(0.7), "high": np.float64(1.3), "count": np.int8(2)},
+            "delay_steps": np.array([0, 1]),
+        },
+        "gains": {"pd_gravity": {"Kp": np.array([400.0, 300.0])}},
+    }
+    a, b = parse_study(plain), parse_study(numpy)
+    assert a.digest() == b.digest() and a.runs() == b.runs()
+    json.dumps(b.to_dict())  # storable in study.json
+
+
 def test_a_factor_for_a_body_the_arm_has_not_is_refused_naming_the_bodies() -> None:
     with pytest.raises(StudyError, match="the bodies are joint1, joint2") as raised:
         study({**TINY, "factors": {"mass_scale": {"wrist": [1.1]}}}, workers=0, progress=None)

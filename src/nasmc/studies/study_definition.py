@@ -366,6 +366,7 @@ def parse_study(data: Mapping[str, Any] | Study) -> Study:
         return data
     if not isinstance(data, Mapping):
         raise StudyError("study", f"expected a mapping of study keys, got {type(data).__name__}")
+    data = plain_data(data)
     unknown = [key for key in data if key not in KEYS]
     if unknown:
         raise StudyError(str(unknown[0]), f"unknown study key{suggest(unknown[0], KEYS)}; use one of {', '.join(KEYS)}")
@@ -433,6 +434,23 @@ def _bounded(study: Study) -> Study:
 
 
 # ---------------------------------------------------------------------------------------- helpers
+def plain_data(value: Any) -> Any:
+    """A Python user's definition as the plain data of a study file.
+
+    NumPy scalars become numbers, arrays and tuples lists, mappings dicts, so that a definition
+    written with NumPy validates, hashes and is stored as the same one written in TOML.
+    """
+    if isinstance(value, Mapping):
+        return {key: plain_data(item) for key, item in value.items()}
+    if isinstance(value, np.ndarray):
+        return plain_data(value.tolist())
+    if isinstance(value, list | tuple):
+        return [plain_data(item) for item in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
 def suggest(name: object, choices: Sequence[str]) -> str:
     """`` (did you mean 'x'?)`` for a name close to one of the choices, else ``""``."""
     import difflib
