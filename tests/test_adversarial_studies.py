@@ -130,6 +130,7 @@ def test_a_typo_is_refused_with_the_name_it_was_meant_to_be(change, key, suggest
         ({"gains": {"pd_gravity": {"Kp": [-400.0, -300.0]}}}, "gains.pd_gravity"),
         ({"gains": {"pd_gravity": {"Kq": [1.0, 1.0]}}}, "gains.pd_gravity"),
         ({"batch_size": 0}, "batch_size"),
+        ({"robot": "ur5", "scenario": "paper"}, "scenario"),
         ({"factors": {"mass_scale.joint1": [1.1], "mass_scale": {"joint1": [0.9]}}}, "factors.mass_scale.joint1"),
         ({"factors": {"mass_scale": {"low": 0.7, "high": 1.3, "count": [3]}}}, "factors.mass_scale.count"),
         ({"factors": {"mass_scale": {"low": 0.7, "high": 1.3, "log": "yes"}}}, "factors.mass_scale.log"),

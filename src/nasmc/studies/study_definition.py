@@ -374,6 +374,12 @@ def parse_study(data: Mapping[str, Any] | Study) -> Study:
     if not isinstance(robot, str) or not robot:
         raise StudyError("robot", "required: an example name or a URDF path")
     kind = _choice(data, "scenario", STUDY_KINDS, "uncertain")
+    if kind == "paper" and robot != "two_link":
+        raise StudyError(
+            "scenario",
+            f"'paper' is the paper's own two-link study; use robot = two_link, or "
+            f"scenario = uncertain / nominal for {robot}",
+        )
     sampling = _choice(data, "sampling", SAMPLINGS, "grid")
     factors_data = data.get("factors", {})
     if not isinstance(factors_data, Mapping):
