@@ -565,3 +565,13 @@ def test_a_run_of_an_arm_with_locked_joints_animates_from_its_file(tmp_path: Pat
     page = tmp_path / "arm.html"
     assert main(["animate", str(out / "result.npz"), "-o", str(page)]) == 0, capsys.readouterr().err
     assert page.is_file()
+
+
+def test_a_tip_at_the_base_names_the_tool_frames_that_would_do(tmp_path: Path):
+    """tip="base" said "every joint is fixed (or locked)", which they were not."""
+    path = arm_urdf(tmp_path / "arm.urdf", extra=[link("tcp", None), joint("to_tcp", "l2", "tcp", "fixed", limit=None)])
+    for load in (nasmc.load_arm, nasmc.Robot.from_urdf):
+        with pytest.raises(
+            nasmc.ModelError, match=r"no moving joint lies between the base and the tip frame 'base'.*tcp"
+        ):
+            load(path, tip="base")

@@ -212,6 +212,11 @@ def arm_structure(path: str | Path, tip: str | None = None) -> ArmStructure:
             raise _no_arm(path, joints)
         tip = best[0]
     chain = tuple(_path_to(tip, by_child))
+    if not chain:
+        raise ModelError(
+            f"{path}: no moving joint lies between the base and the tip frame {tip!r}, so there is no arm to "
+            f"control; name a link after the arm's joints, e.g. {', '.join(candidates) or 'the last link'}"
+        )
     others = [joint.name for joint in joints if joint.moving and joint.name not in chain]
     return ArmStructure(
         robot_name=name,
