@@ -231,7 +231,10 @@ def format_summary(result: Any) -> str:
     ]
     table = result.table
     if len(table) and "err_max_deg" in table:
-        lines.append("  max |Δq| over the joints [deg]: median / 95th percentile / worst, per controller")
+        lines.append(
+            "  max |Δq| over the joints [deg, mm for a prismatic joint]: median / 95th percentile / worst, "
+            "per controller"
+        )
         for name, group in table.groupby("controller", sort=False):
             errors = group["err_max_deg"].dropna()
             if len(errors):
