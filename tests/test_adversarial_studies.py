@@ -131,6 +131,7 @@ def test_a_typo_is_refused_with_the_name_it_was_meant_to_be(change, key, suggest
         ({"gains": {"pd_gravity": {"Kq": [1.0, 1.0]}}}, "gains.pd_gravity"),
         ({"batch_size": 0}, "batch_size"),
         ({"robot": "ur5", "scenario": "paper"}, "scenario"),
+        ({"gains": {"slotine_li": {"K1": [80.0, 60.0]}}}, "gains"),
         ({"factors": {"mass_scale.joint1": [1.1], "mass_scale": {"joint1": [0.9]}}}, "factors.mass_scale.joint1"),
         ({"factors": {"mass_scale": {"low": 0.7, "high": 1.3, "count": [3]}}}, "factors.mass_scale.count"),
         ({"factors": {"mass_scale": {"low": 0.7, "high": 1.3, "log": "yes"}}}, "factors.mass_scale.log"),
@@ -225,6 +226,15 @@ def test_a_definition_written_with_numpy_is_the_same_study_as_in_plain_numbers()
     a, b = parse_study(plain), parse_study(numpy)
     assert a.digest() == b.digest() and a.runs() == b.runs()
     json.dumps(b.to_dict())  # storable in study.json
+
+
+def test_a_gains_file_of_a_controller_the_study_does_not_run_is_refused(tmp_path) -> None:
+    """Tuned gains of slotine_li in a study of pd_gravity would be silently unused."""
+    gains = tmp_path / "gains.json"
+    gains.write_text(json.dumps({"controller": "slotine_li", "gains": {"K1": [80.0, 60.0]}}))
+    with pytest.raises(StudyError, match="slotine_li, which the study does not run") as raised:
+        parse_study({**TINY, "gains_file": str(gains)})
+    assert raised.value.key == "gains_file"
 
 
 def test_a_factor_for_a_body_the_arm_has_not_is_refused_naming_the_bodies() -> None:

@@ -400,6 +400,12 @@ def parse_study(data: Mapping[str, Any] | Study) -> Study:
             "samples", samples, minimum=1, maximum=MAX_RUNS, required=f"{sampling} sampling needs samples (>= 1)"
         )
     gains = _gains(data)
+    unused = [name for name in gains if name not in controllers]
+    if unused:
+        key = "gains_file" if data.get("gains_file") is not None and unused[0] not in data.get("gains", {}) else "gains"
+        raise StudyError(
+            key, f"gains of {unused[0]}, which the study does not run; add it to controllers or remove them"
+        )
     return _bounded(
         Study(
             robot=robot,
