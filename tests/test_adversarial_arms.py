@@ -575,3 +575,17 @@ def test_a_tip_at_the_base_names_the_tool_frames_that_would_do(tmp_path: Path):
             nasmc.ModelError, match=r"no moving joint lies between the base and the tip frame 'base'.*tcp"
         ):
             load(path, tip="base")
+
+
+def test_a_nearly_massless_wrist_names_the_joint_that_sets_a_huge_rate(tmp_path: Path):
+    """A 1 ng last link: the design needed 800 kHz and said nothing; every run then took minutes."""
+    light = link("l2", 1e-9, (1e-11, 0, 0, 1e-11, 0, 5e-12))
+    robot = nasmc.load_arm(arm_urdf(tmp_path / "light.urdf", links=[None, None, light]))
+    with pytest.warns(nasmc.DesignWarning, match=r"need \d+ Hz .* set by joint j2: .* lock it .*--lock j2"):
+        chosen = scenario(robot, derived=True, duration=0.1)
+    assert chosen.control_rate > 20_000
+    # Locking it, as advised, brings the design back to an ordinary rate.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", nasmc.DesignWarning)
+        locked = scenario(nasmc.load_arm(robot.urdf_path, locked_joints={"j2": 0.0}), derived=True, duration=0.1)
+    assert locked.control_rate <= 2_000

@@ -58,6 +58,10 @@ def arm_model(robot: Robot) -> tuple[Robot, str | None]:
     )
 
 
+#: A derived control rate above this [Hz] is named in a DesignWarning with the joint that sets it.
+FAST_RATE = 20_000.0
+
+
 def derive_scenario(
     robot: Robot,
     *,
@@ -196,7 +200,23 @@ def _design(
         warnings.warn(f"{robot.name}: {first.advice()}", DesignWarning, stacklevel=4)
     if not design.effort_met:
         warnings.warn(_effort_advice(robot, reference, design, span), DesignWarning, stacklevel=4)
+    if design.control_rate > FAST_RATE:
+        warnings.warn(_fast_rate_advice(robot, design), DesignWarning, stacklevel=4)
     return design
+
+
+def _fast_rate_advice(robot: Robot, design: GainDesign) -> str:
+    """Why the design needs a control rate that makes every run slow: the joint with the fastest designed pole."""
+    joint = int(np.argmax(design.omega))
+    name = robot.joint_names[joint]
+    unit = "kg" if robot.joint_kinds[joint] == "prismatic" else "kg·m²"
+    return (
+        f"{robot.name}: the derived gains need {design.control_rate:g} Hz (as many steps per simulated second, "
+        f"each run will be slow), set by joint {name}: its pole at {design.omega[joint] / (2 * np.pi):.3g} Hz, "
+        f"with {design.inertia[joint]:.3g} {unit} to move (the inertia it feels with the other joints free). "
+        f"Check its links' <inertial> (a tiny mass or inertia), or lock it (locked_joints={{{name!r}: ...}}, "
+        f"--lock {name})"
+    )
 
 
 def _effort_advice(robot: Robot, reference: Reference, design: GainDesign, span: float) -> str:
