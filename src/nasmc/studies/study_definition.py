@@ -370,25 +370,9 @@ def parse_study(data: Mapping[str, Any] | Study) -> Study:
     unknown = [key for key in data if key not in KEYS]
     if unknown:
         raise StudyError(str(unknown[0]), f"unknown study key{suggest(unknown[0], KEYS)}; use one of {', '.join(KEYS)}")
-    robot = data.get("robot")
-    if not isinstance(robot, str) or not robot:
-        raise StudyError("robot", "required: an example name or a URDF path")
-    kind = _choice(data, "scenario", STUDY_KINDS, "uncertain")
-    if kind == "paper" and robot != "two_link":
-        raise StudyError(
-            "scenario",
-            f"'paper' is the paper's own two-link study; use robot = two_link, or "
-            f"scenario = uncertain / nominal for {robot}",
-        )
+    robot, kind = _robot_and_kind(data)
     sampling = _choice(data, "sampling", SAMPLINGS, "grid")
-    factors_data = data.get("factors", {})
-    if not isinstance(factors_data, Mapping):
-        raise StudyError("factors", "must be a table of factor names")
-    factors = [_factor(name, spec) for name, spec in _flatten(factors_data)]
-    names = [factor.name for factor in factors]
-    twice = sorted({name for name in names if names.count(name) > 1})
-    if twice:
-        raise StudyError(f"factors.{twice[0]}", "given twice (as a nested table and as a dotted name); give it once")
+    factors = _factors(data)
     controllers = _controllers(data, factors)
     factors = [factor for factor in factors if factor.name != "controller"]
     samples = data.get("samples")
@@ -399,13 +383,7 @@ def parse_study(data: Mapping[str, Any] | Study) -> Study:
         samples = _integer(
             "samples", samples, minimum=1, maximum=MAX_RUNS, required=f"{sampling} sampling needs samples (>= 1)"
         )
-    gains = _gains(data)
-    unused = [name for name in gains if name not in controllers]
-    if unused:
-        key = "gains_file" if data.get("gains_file") is not None and unused[0] not in data.get("gains", {}) else "gains"
-        raise StudyError(
-            key, f"gains of {unused[0]}, which the study does not run; add it to controllers or remove them"
-        )
+    gains = _gains(data, controllers)
     return _bounded(
         Study(
             robot=robot,
@@ -424,6 +402,32 @@ def parse_study(data: Mapping[str, Any] | Study) -> Study:
             robot_digest=_file_digest(robot),
         )
     )
+
+
+def _robot_and_kind(data: Mapping[str, Any]) -> tuple[str, str]:
+    robot = data.get("robot")
+    if not isinstance(robot, str) or not robot:
+        raise StudyError("robot", "required: an example name or a URDF path")
+    kind = _choice(data, "scenario", STUDY_KINDS, "uncertain")
+    if kind == "paper" and robot != "two_link":
+        raise StudyError(
+            "scenario",
+            f"'paper' is the paper's own two-link study; use robot = two_link, or "
+            f"scenario = uncertain / nominal for {robot}",
+        )
+    return robot, kind
+
+
+def _factors(data: Mapping[str, Any]) -> list[Factor]:
+    factors_data = data.get("factors", {})
+    if not isinstance(factors_data, Mapping):
+        raise StudyError("factors", "must be a table of factor names")
+    factors = [_factor(name, spec) for name, spec in _flatten(factors_data)]
+    names = [factor.name for factor in factors]
+    twice = sorted({name for name in names if names.count(name) > 1})
+    if twice:
+        raise StudyError(f"factors.{twice[0]}", "given twice (as a nested table and as a dotted name); give it once")
+    return factors
 
 
 def _bounded(study: Study) -> Study:
@@ -565,7 +569,18 @@ def _controllers(data: Mapping[str, Any], factors: Sequence[Factor]) -> tuple[st
     return tuple(names)
 
 
-def _gains(data: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+def _gains(data: Mapping[str, Any], controllers: Sequence[str]) -> dict[str, dict[str, Any]]:
+    gains = _given_gains(data)
+    unused = [name for name in gains if name not in controllers]
+    if unused:
+        key = "gains_file" if data.get("gains_file") is not None and unused[0] not in data.get("gains", {}) else "gains"
+        raise StudyError(
+            key, f"gains of {unused[0]}, which the study does not run; add it to controllers or remove them"
+        )
+    return gains
+
+
+def _given_gains(data: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     from ..control import CONTROLLERS
 
     gains: dict[str, dict[str, Any]] = {}
