@@ -77,6 +77,23 @@ def test_a_study_file_that_is_not_a_study_is_refused_naming_it(tmp_path, name, c
     assert str(file) in str(raised.value)
 
 
+def test_a_study_file_with_a_byte_order_mark_is_read(tmp_path) -> None:
+    for name, text in (
+        ("bom.toml", 'robot = "two_link"\nseed = 7\n'),
+        ("bom.json", '{"robot": "two_link", "seed": 7}'),
+    ):
+        (tmp_path / name).write_bytes(b"\xef\xbb\xbf" + text.encode())
+        assert load_study(tmp_path / name).seed == 7
+
+
+def test_a_study_file_that_is_a_fifo_or_a_folder_is_refused_without_blocking(tmp_path) -> None:
+    os.mkfifo(tmp_path / "pipe.toml")
+    (tmp_path / "folder.json").mkdir()
+    for name in ("pipe.toml", "folder.json"):
+        with pytest.raises(StudyError, match="not a regular file"):
+            load_study(tmp_path / name)
+
+
 def test_a_binary_study_file_is_one_line_on_the_command_line(tmp_path, capsys) -> None:
     (tmp_path / "binary.toml").write_bytes(b"\x89PNG\r\n\x1a\n\x00\x00")
     status, _, err = in_process(capsys, "sweep", str(tmp_path / "binary.toml"), "--workers", "0")

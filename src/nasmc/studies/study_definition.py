@@ -330,6 +330,8 @@ def _read_definition(file: Path) -> Any:
     kind = FILE_FORMATS.get(file.suffix.lower())
     if kind is None:
         raise StudyError(str(file), "a study file ends in .toml or .json (the format it is read as); rename it")
+    if file.exists() and not file.is_file():
+        raise StudyError(str(file), "is not a regular file (a folder, FIFO or device); pass a study file")
     if not file.is_file():
         raise StudyError(str(file), "no such study file; pass a .toml or .json study definition")
     try:
@@ -340,7 +342,7 @@ def _read_definition(file: Path) -> Any:
     if len(raw) > MAX_FILE_BYTES:
         raise StudyError(str(file), f"is over {MAX_FILE_BYTES // 1000} kB; a study definition is a few lines of {kind}")
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")  # an editor's byte-order mark is no reason to refuse a file
     except UnicodeDecodeError as error:
         raise StudyError(str(file), f"is not UTF-8 text (byte {error.start}); write the study as {kind} text") from None
     if not text.strip():
