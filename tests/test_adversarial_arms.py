@@ -589,3 +589,18 @@ def test_a_nearly_massless_wrist_names_the_joint_that_sets_a_huge_rate(tmp_path:
         warnings.simplefilter("error", nasmc.DesignWarning)
         locked = scenario(nasmc.load_arm(robot.urdf_path, locked_joints={"j2": 0.0}), derived=True, duration=0.1)
     assert locked.control_rate <= 2_000
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "shown"),
+    [
+        ('<link name="base"/>', '<link name="base"/><xacro:include filename="arm.xacro"/>', "<xacro:include>"),
+        ('<origin xyz="0 0 0.1"/>', '<origin xyz="0 0 ${length / 2}"/>', "'0 0 ${length / 2}'"),
+    ],
+    ids=["macro", "expression"],
+)
+def test_a_xacro_file_is_told_to_be_expanded(tmp_path: Path, old: str, new: str, shown: str):
+    """It said "no <link> element" or "not a list of numbers" about the macros and ${...} of a xacro file."""
+    path = _edited(tmp_path, old, new)
+    with pytest.raises(nasmc.URDFError, match=rf"arm.urdf:\d+: is a xacro file \({re.escape(shown)}\).*xacro FILE >"):
+        nasmc.load_arm(path)

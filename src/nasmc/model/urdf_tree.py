@@ -31,6 +31,7 @@ def check_document(document: UrdfDocument, root: ET.Element) -> None:
         ModelError: A floating or planar joint.
     """
     check_root(document, root)
+    _check_not_xacro(document, root)
     _check_materials(document, root)
     links = _check_links(document, root)
     joints = root.findall("joint")
@@ -40,6 +41,19 @@ def check_document(document: UrdfDocument, root: ET.Element) -> None:
     for name, link in links.items():
         if moves(name, parent_of, moving):
             check_inertia_is_physical(document, link, name)
+
+
+def _check_not_xacro(document: UrdfDocument, root: ET.Element) -> None:
+    """Refuse a xacro file (macros, ``${...}`` and ``$(...)`` expressions): it must be expanded first."""
+    for element in root.iter():
+        expressions = [value for value in element.attrib.values() if "${" in value or "$(" in value]
+        if element.tag.startswith("xacro:") or expressions:
+            what = f"<{element.tag}>" if element.tag.startswith("xacro:") else f"the expression {expressions[0]!r}"
+            raise document.error(
+                element,
+                f"is a xacro file ({what}), not a URDF",
+                fix="expand it first: xacro FILE > arm.urdf (in ROS 2: ros2 run xacro xacro FILE > arm.urdf)",
+            )
 
 
 def _check_materials(document: UrdfDocument, root: ET.Element) -> None:
