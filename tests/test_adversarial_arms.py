@@ -595,7 +595,7 @@ def test_a_nearly_massless_wrist_names_the_joint_that_sets_a_huge_rate(tmp_path:
     ("old", "new", "shown"),
     [
         ('<link name="base"/>', '<link name="base"/><xacro:include filename="arm.xacro"/>', "<xacro:include>"),
-        ('<origin xyz="0 0 0.1"/>', '<origin xyz="0 0 ${length / 2}"/>', "'0 0 ${length / 2}'"),
+        ('<origin xyz="0 0 0.1"/>', '<origin xyz="0 0 ${length / 2}"/>', "the expression '0 0 ${length / 2}'"),
     ],
     ids=["macro", "expression"],
 )
