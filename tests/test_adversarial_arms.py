@@ -604,3 +604,13 @@ def test_a_xacro_file_is_told_to_be_expanded(tmp_path: Path, old: str, new: str,
     path = _edited(tmp_path, old, new)
     with pytest.raises(nasmc.URDFError, match=rf"arm.urdf:\d+: is a xacro file \({re.escape(shown)}\).*xacro FILE >"):
         nasmc.load_arm(path)
+
+
+def test_a_joint_without_lower_and_upper_is_said_to_stay_still(tmp_path: Path):
+    """<limit effort velocity> without lower/upper is a range [0, 0] (example-robot-data's double
+    pendulum): the derived reference silently held the joint still."""
+    path = arm_urdf(tmp_path / "arm.urdf", limits=[LIMIT, 'effort="50" velocity="3"', LIMIT])
+    robot = nasmc.load_arm(path)
+    with pytest.warns(nasmc.DesignWarning, match=r"keeps j1 \[0, 0\] still.*<limit lower upper>.*continuous"):
+        chosen = scenario(robot, derived=True, duration=DURATION)
+    assert chosen.reference.amplitude[1] == 0.0 and np.all(chosen.reference.amplitude[[0, 2]] > 0)

@@ -103,7 +103,7 @@ def derive_scenario(
     report = progress or (lambda fraction: None)
     model, arm_note = arm_model(robot) if arm_only else (robot, None)
     duration = DEFAULT_DURATION if duration is None else positive_number("duration", duration)
-    reference = derived_reference(model, centre=decoupled_centre(model)) if reference is None else reference
+    reference = _reference_for(model) if reference is None else reference
     report(0.05)
     span = max(duration, REFERENCE_PERIOD)
     payload, payload_note = _payload(model, reference, span, payload_mass, payload_offset, payload_joint)
@@ -203,6 +203,25 @@ def _design(
     if design.control_rate > FAST_RATE:
         warnings.warn(_fast_rate_advice(robot, design), DesignWarning, stacklevel=4)
     return design
+
+
+def _reference_for(robot: Robot) -> Reference:
+    """The derived reference, with a warning about joints whose URDF range is empty (it cannot move them)."""
+    limits = robot.limits
+    still = [
+        f"{name} [{low:g}, {high:g}]"
+        for name, low, high in zip(robot.joint_names, limits.lower, limits.upper, strict=True)
+        if np.isfinite(low) and np.isfinite(high) and high - low <= 1e-9
+    ]
+    if still:
+        warnings.warn(
+            f"{robot.name}: the derived reference keeps {', '.join(still)} still: the URDF gives no room between "
+            "lower and upper (both 0 when not written); give the real <limit lower upper>, make a joint that "
+            "turns without end continuous, or lock it",
+            DesignWarning,
+            stacklevel=4,
+        )
+    return derived_reference(robot, centre=decoupled_centre(robot))
 
 
 def _fast_rate_advice(robot: Robot, design: GainDesign) -> str:
