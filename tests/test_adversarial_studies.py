@@ -553,6 +553,7 @@ def test_a_tune_whose_every_trial_diverges_prints_strict_json(tmp_path, capsys) 
     assert report["feasible_trials"] == 0 and report["file"] is None
     assert report["held_out"]["derived"]["diverged"] == 1
     assert report["held_out"]["derived"]["cost"] is None
+    assert report["history"] == [None, None] and report["derived_tuning_cost"] is None  # no 1e9 sentinels
     assert not (tmp_path / "g.json").exists()
 
 

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..common.output import finite_json
 from ..common.progress import Progress
 from ..errors import ParameterError
 from ..model.catalog import examples, resolve_robot
@@ -59,24 +60,6 @@ def json_report(args: argparse.Namespace, robot: Any, scenario: Any, **fields: A
 
     header = {"command": args.command, "nasmc_version": __version__, "robot": robot, "scenario": scenario}
     return json.dumps(finite_json({**header, **fields}), allow_nan=False)
-
-
-def finite_json(value: Any) -> Any:
-    """``value`` with every NaN or infinite number as None (JSON has none; Python would write a bare NaN).
-
-    NumPy scalars and arrays become plain numbers and lists on the way.
-    """
-    if isinstance(value, dict):
-        return {key: finite_json(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return [finite_json(item) for item in value]
-    if isinstance(value, np.ndarray):
-        return finite_json(value.tolist())
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:

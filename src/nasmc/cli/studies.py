@@ -500,7 +500,9 @@ def _run_tune(args: argparse.Namespace) -> int:
     lines = [
         f"Tuned {args.controller} on {args.robot}: {report['trials']} trials, {report['feasible_trials']} feasible",
         f"  cost: {report['cost']}",
-        f"  tuning plants: derived {report['derived_tuning_cost']:.4g}, tuned "
+        "  tuning plants: derived "
+        + ("diverged" if report["derived_tuning_cost"] is None else f"{report['derived_tuning_cost']:.4g}")
+        + ", tuned "
         + ("none feasible" if report["tuning_cost"] is None else f"{report['tuning_cost']:.4g}"),
         "  gain factors: "
         + ("—" if report["scales"] is None else ", ".join(f"{k} × {v:.3g}" for k, v in report["scales"].items())),

@@ -33,6 +33,8 @@ from collections.abc import Callable, Collection, Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
+import numpy as np
+
 from ..errors import OutputError, OutputExistsError
 
 try:  # POSIX; elsewhere the claim is an exclusively created lock file
@@ -57,6 +59,7 @@ __all__ = [
     "check_folder_target",
     "check_writable",
     "claim",
+    "finite_json",
     "output_folder",
 ]
 
@@ -509,3 +512,22 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+# ---------------------------------------------------------------------------- JSON
+def finite_json(value: Any) -> Any:
+    """``value`` with every NaN or infinite number as None (JSON has none; Python would write a bare NaN).
+
+    NumPy scalars and arrays become plain numbers and lists on the way.
+    """
+    if isinstance(value, dict):
+        return {key: finite_json(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite_json(item) for item in value]
+    if isinstance(value, np.ndarray):
+        return finite_json(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..common.output import atomic_write, check_file_target
+from ..common.output import atomic_write, check_file_target, finite_json
 from ..common.progress import Progress
 from ..errors import ParameterError, StudyError
 from .cluster import Runner, connect
@@ -45,6 +45,8 @@ MAX_SATURATION = 0.01
 SAMPLERS = ("tpe", "cmaes")
 #: The lowest cost CMA-ES sees for an infeasible trial (feasible costs are degrees: far below).
 INFEASIBLE_COST = 1e6
+#: The value a sampler gets for a trial whose cost is infinite (a run diverged); reported as None.
+DIVERGED_COST = 1e9
 #: Default weight of TV(τ) in the cost [deg per N·m/s].
 TV_WEIGHT = 1e-4
 #: Seed offset of the held-out plants.
@@ -207,7 +209,7 @@ def tune(
                 _constrain(trial, measured, for_sampler=sampler == "tpe")
                 feasible_here = trial.user_attrs["feasible"]
                 phase.advance(1, int(not feasible_here))
-                value = measured["cost"] if math.isfinite(measured["cost"]) else 1e9
+                value = measured["cost"] if math.isfinite(measured["cost"]) else DIVERGED_COST
                 return value if feasible_here or sampler == "tpe" else max(value, INFEASIBLE_COST)
 
             search.optimize(objective, n_trials=trials)
@@ -291,11 +293,11 @@ def _tune_report(values: dict[str, Any], search: Any, feasible: list[Any], out: 
         "held_out_plants": values["held_out"],
         "scales": None if best is None else {key: best.params[f"scale_{key}"] for key in keys},
         "tuning_cost": None if best is None else best.value,
-        "derived_tuning_cost": search.trials[0].value,
+        "derived_tuning_cost": _reported(search.trials[0].value),
         "held_out": values["report_held"],
         "gains": _shown(values["tuned"]),
         "derived_gains": _shown(values["derived"]),
-        "history": [t.value for t in search.trials],
+        "history": [_reported(t.value) for t in search.trials],  # None: a run diverged (no 1e9 sentinel)
         "history_feasible": [bool(t.user_attrs.get("feasible")) for t in search.trials],
         "file": None,
     }
@@ -309,10 +311,15 @@ def _tune_report(values: dict[str, Any], search: Any, feasible: list[Any], out: 
             "tuning_cost": report["tuning_cost"],
             "held_out": report["held_out"],
         }
-        text = json.dumps(content, indent=2).encode()
+        text = json.dumps(finite_json(content), indent=2, allow_nan=False).encode()  # strict JSON
         atomic_write(Path(out), lambda handle: handle.write(text))
         report["file"] = str(out)
     return report
+
+
+def _reported(value: float | None) -> float | None:
+    """A trial's value as reported: None for the stand-in a sampler gets when a run diverged."""
+    return None if value is None or not math.isfinite(value) or value >= DIVERGED_COST else float(value)
 
 
 def _search(seed: int, sampler: str) -> Any:
