@@ -742,3 +742,25 @@ def test_a_disk_that_fills_mid_study_keeps_whole_parts_and_the_study_resumes(tmp
         resumed = study(bigger, point / "s", workers=0, progress=None, resume=True)
     whole = study(definition, workers=0, progress=None)
     pd.testing.assert_frame_equal(comparable(resumed.table), comparable(whole.table), check_exact=True)
+
+
+def test_a_sweep_killed_with_sigkill_resumes_complete_and_clean(tmp_path) -> None:
+    """SIGKILL leaves no chance to clean up: the kernel drops the claim, resume finishes the table."""
+    definition = {**TINY, "duration": 0.5, "control_rate": 10000.0, "samples": 40}
+    (tmp_path / "study.json").write_text(json.dumps(definition))
+    folder = tmp_path / "s"
+    arguments = ("sweep", str(tmp_path / "study.json"), "--workers", "0", "--out", str(folder))
+    process = subprocess.Popen(
+        command(*arguments), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENVIRONMENT
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while len(list((folder / "parts").glob("*.parquet"))) < 2 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        (folder / "parts" / ".runs-000039-000039-1.parquet.abc.part").write_bytes(b"half")  # as if killed mid-write
+    finally:
+        process.kill()
+        process.wait(timeout=60)
+    resumed = study(definition, folder, workers=0, progress=None, resume=True)
+    assert list(resumed.table["run"]) == list(range(40)) and set(resumed.table["status"]) == {"ok"}
+    assert_no_leftovers(tmp_path)

@@ -121,6 +121,8 @@ class StudyFolder:
             (self.path / PARTS).mkdir(parents=True, exist_ok=True)
         except OSError as error:
             raise OutputError(self.path, f"cannot be created ({error.strerror or error})") from None
+        for stale in (self.path / PARTS).glob(".*.part"):  # a killed process's temporary part (we hold the claim)
+            stale.unlink(missing_ok=True)
         content = {
             "format_version": FOLDER_VERSION,
             "digest": self.study.digest(),
