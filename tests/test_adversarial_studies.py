@@ -295,6 +295,20 @@ def test_an_unwritable_place_is_refused_before_anything_runs(capsys) -> None:
     assert_refused(status, err, "/proc/nasmc-study", "virtual filesystem")
 
 
+def test_a_file_where_the_study_folder_needs_a_folder_is_one_error(finished) -> None:
+    folder, _ = finished
+    (folder / "runs").write_text("in the way")
+    with pytest.raises(OutputError, match="runs"):
+        study(TINY, folder, workers=0, progress=None, resume=True, keep_runs=True)
+    (folder / "runs").unlink()
+    for part in (folder / "parts").iterdir():
+        part.unlink()
+    (folder / "parts").rmdir()
+    (folder / "parts").write_text("in the way")
+    with pytest.raises(OutputError, match="parts"):
+        study(TINY, folder, workers=0, progress=None, resume=True)
+
+
 def test_an_earlier_study_is_kept_without_force_and_replaced_with_it(tmp_path) -> None:
     first = study(TINY, tmp_path / "s", workers=0, progress=None).table
     with pytest.raises(OutputExistsError):

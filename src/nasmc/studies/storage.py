@@ -120,7 +120,7 @@ class StudyFolder:
         try:
             (self.path / PARTS).mkdir(parents=True, exist_ok=True)
         except OSError as error:
-            raise OutputError(self.path, f"cannot be created ({error.strerror or error})") from None
+            raise OutputError(self.path / PARTS, f"cannot be created ({error.strerror or error})") from None
         for stale in (self.path / PARTS).glob(".*.part"):  # a killed process's temporary part (we hold the claim)
             stale.unlink(missing_ok=True)
         content = {
@@ -136,6 +136,18 @@ class StudyFolder:
     def runs_folder(self) -> Path:
         """Where results are kept with ``keep_runs``."""
         return self.path / RUNS
+
+    def make_runs_folder(self) -> Path:
+        """Create the folder of the kept results (``keep_runs``); returns it.
+
+        Raises:
+            OutputError: It cannot be made (a file of that name is in the way, ...).
+        """
+        try:
+            self.runs_folder.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise OutputError(self.runs_folder, f"cannot be created ({error.strerror or error})") from None
+        return self.runs_folder
 
     def write_part(self, rows: Sequence[dict[str, Any]]) -> Path:
         """Write one finished batch's rows as a Parquet part (tagged with the study's digest), atomically.

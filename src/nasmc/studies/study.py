@@ -181,8 +181,7 @@ def _run_study(
         folder.start()
     kept = None
     if keep_runs and folder is not None:
-        folder.runs_folder.mkdir(parents=True, exist_ok=True)
-        kept = str(folder.runs_folder.resolve())
+        kept = str(folder.make_runs_folder().resolve())
     batches = _batches(todo, chosen.batch_size, runner.workers)
     rows: list[dict[str, Any]] = []
     display = Progress(f"study {chosen.name or chosen.robot}", mode=None if callable(progress) else progress)
