@@ -614,3 +614,14 @@ def test_a_joint_without_lower_and_upper_is_said_to_stay_still(tmp_path: Path):
     with pytest.warns(nasmc.DesignWarning, match=r"keeps j1 \[0, 0\] still.*<limit lower upper>.*continuous"):
         chosen = scenario(robot, derived=True, duration=DURATION)
     assert chosen.reference.amplitude[1] == 0.0 and np.all(chosen.reference.amplitude[[0, 2]] > 0)
+
+
+def test_pd_gravitys_inertial_load_is_named_when_it_exceeds_the_judged_error(tmp_path: Path):
+    """A vertical base axis carries only inertia: the design (which holds the model error) gave PD +
+    gravity 0.76° there, silently, while every other law held 0.25°."""
+    robot = nasmc.load_arm(arm_urdf(tmp_path / "scara.urdf", axes=["0 0 1"] * 3))
+    with pytest.warns(nasmc.DesignWarning, match=r"pd_gravity feeds only gravity forward.*joint j\d: its static error"):
+        chosen = scenario(robot, derived=True, duration=1.0)
+    rows = {row.controller: row for row in compare(chosen).rows}
+    assert np.max(rows["pd_gravity"].err_max_deg) > 0.5  # what the warning predicted, measured
+    assert all(np.max(row.err_max_deg) < 0.5 for name, row in rows.items() if name != "pd_gravity")

@@ -23,7 +23,14 @@ from ...signals.disturbances import GaussianVibration
 from ...signals.references import Reference
 from ...signals.uncertainty import scaled_inertia
 from . import loads
-from .design import ADAPTATION_FRACTION, GainDesign, controller_gains, evaluate_design, round_rate
+from .design import (
+    ADAPTATION_FRACTION,
+    GainDesign,
+    controller_gains,
+    evaluate_design,
+    round_rate,
+    static_error_bound,
+)
 from .reference import REFERENCE_PERIOD, decoupled_centre, derived_reference
 from .scenario import Payload, Scenario
 
@@ -127,7 +134,7 @@ def derive_scenario(
         f"{ADAPTATION_FRACTION * design.omega.min():.3g} 1/s",
         f"plant: every body × {mass_factor:g}; payload from 30 % to 70 % of the run",
     )
-    gains = controller_gains(model, reference, design, vibration, span)
+    gains = _gains(model, reference, design, vibration, span, plants)
     report(1.0)
     return Scenario(
         name=name or f"{model.name}, defaults derived from the robot",
@@ -203,6 +210,36 @@ def _design(
     if design.control_rate > FAST_RATE:
         warnings.warn(_fast_rate_advice(robot, design), DesignWarning, stacklevel=4)
     return design
+
+
+def _gains(
+    robot: Robot, reference: Reference, design: GainDesign, vibration: np.ndarray, span: float, plants: list[Robot]
+) -> dict[str, dict[str, object]]:
+    """Every law's gains, with a warning when PD + gravity's static error bound is beyond the 0.5° a run is judged by.
+
+    The design's stiffness holds the model error; PD + gravity also carries the inertial torque
+    in its feedback (it feeds only ĝ forward), so on a joint that moves much inertia and little
+    weight (a vertical base axis, a fast wrist) its error exceeds the design's.
+    """
+    gains = controller_gains(robot, reference, design, vibration, span)
+    times = np.linspace(0.0, span, 40)
+    held = loads.gravity_only_mismatch(robot, reference, times, plants, loads.VIBRATION_SIGMAS * vibration)
+    error = held / np.asarray(gains["pd_gravity"]["Kp"], dtype=float)
+    limit = 2.0 * static_error_bound(robot)  # the 0.5° (0.5 mm) a tracking run is judged by
+    joint = int(np.argmax(error / limit))
+    if error[joint] > limit[joint] * (1 + 1e-6):
+        slide = robot.joint_kinds[joint] == "prismatic"
+        shown = f"{1e3 * error[joint]:.2g} mm" if slide else f"{np.rad2deg(error[joint]):.2g}°"
+        warnings.warn(
+            f"{robot.name}: pd_gravity feeds only gravity forward, so its feedback also carries the inertial "
+            f"torque along the reference, up to {held[joint]:.3g} {'N' if slide else 'N·m'} at joint "
+            f"{robot.joint_names[joint]}: its static error bound there is {shown}, beyond the "
+            f"{'0.5 mm' if slide else '0.5°'} a run is judged by (the other laws hold the design's 0.25); expect "
+            "PD + gravity to track worse there, or tune it (nasmc tune --controller pd_gravity, then --gains)",
+            DesignWarning,
+            stacklevel=4,
+        )
+    return gains
 
 
 def _reference_for(robot: Robot) -> Reference:

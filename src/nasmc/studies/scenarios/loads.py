@@ -151,3 +151,20 @@ def torque_mismatch(
             torque = np.maximum(torque, np.abs(mismatch) + bound)
             acceleration = np.maximum(acceleration, np.abs(inverse @ mismatch) + np.abs(inverse) @ bound)
     return torque, acceleration, peak
+
+
+def gravity_only_mismatch(
+    robot: Robot, reference: Reference, times: NDArray[np.float64], plants_held: list[Robot], bound: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """What PD + gravity's feedback must hold: max |τ_plant − ĝ| + bound per joint [N·m].
+
+    Its only model term is the gravity ĝ(q), so its feedback carries the inertial and Coriolis
+    torques M q̈_d + C q̇_d as well as the model error (the other laws feed them forward).
+    """
+    q, dq, ddq = reference.evaluate(times)
+    held = np.zeros(robot.ndof)
+    for a, b, c in zip(q, dq, ddq, strict=True):
+        gravity = robot.gravity(a)
+        for plant in plants_held:
+            held = np.maximum(held, np.abs(plant.inverse_dynamics(a, b, c) - gravity) + bound)
+    return held
