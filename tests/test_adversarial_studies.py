@@ -778,3 +778,70 @@ def test_a_sweep_killed_with_sigkill_resumes_complete_and_clean(tmp_path) -> Non
     resumed = study(definition, folder, workers=0, progress=None, resume=True)
     assert list(resumed.table["run"]) == list(range(40)) and set(resumed.table["status"]) == {"ok"}
     assert_no_leftovers(tmp_path)
+
+
+class _LostFuture:
+    """A batch's future after the scheduler went away (what distributed raises then)."""
+
+    def __init__(self, error: Exception) -> None:
+        self.error = error
+
+    def result(self) -> None:
+        raise self.error
+
+
+class _LostClient:
+    def __init__(self, error: Exception) -> None:
+        self.error = error
+        self.cancelled: list[object] = []
+
+    def submit(self, *arguments: object, **options: object) -> _LostFuture:
+        return _LostFuture(self.error)
+
+    def cancel(self, futures: list[object]) -> None:
+        self.cancelled += futures
+
+
+@pytest.mark.parametrize(
+    ("error", "fragment"),
+    [
+        ("CommClosedError", "the connection to the scheduler was lost"),
+        ("FutureCancelledError", "the connection to the scheduler was lost"),
+        ("KilledWorker", "killed its worker several times"),
+    ],
+)
+def test_a_scheduler_lost_mid_study_is_one_cluster_error_and_the_rest_cancelled(monkeypatch, error, fragment) -> None:
+    from types import SimpleNamespace
+
+    import distributed
+    from distributed.client import FutureCancelledError
+    from distributed.comm.core import CommClosedError
+    from distributed.scheduler import KilledWorker
+
+    made = {
+        "CommClosedError": lambda: CommClosedError("in <TCP ConnectionPool.gather>: ConnectionResetError"),
+        "FutureCancelledError": lambda: FutureCancelledError("nasmc-batch-1", "scheduler-connection-lost"),
+        "KilledWorker": lambda: KilledWorker("nasmc-batch-1", SimpleNamespace(address="tcp://127.0.0.1:1"), 3),
+    }[error]()
+    monkeypatch.setattr(distributed, "as_completed", lambda futures: iter(list(futures)))
+    client = _LostClient(made)
+    runner = cluster.Runner(client, "tcp://127.0.0.1:8786", 2)
+    with pytest.raises(ClusterError, match=fragment) as raised:
+        runner.map_batches(lambda *_: [], [[1], [2], [3]], (None,), lambda *_: None)
+    assert "tcp://127.0.0.1:8786" in str(raised.value) and len(client.cancelled) == 3
+
+
+def test_a_scheduler_lost_mid_sweep_says_the_finished_batches_are_kept(tmp_path, capsys, monkeypatch) -> None:
+    from distributed.comm.core import CommClosedError
+
+    def lost_after_two(self, function, batches, arguments, done) -> None:  # two batches, then the scheduler dies
+        for index, batch in enumerate(batches[:2]):
+            done(index, function(arguments[0], batch, *arguments[1:]))
+        raise cluster.ClusterError(self.address, "the study stopped: " + cluster._dask_failure(CommClosedError("gone")))
+
+    monkeypatch.setattr(cluster.Runner, "map_batches", lost_after_two)
+    status, _, err = in_process(
+        capsys, *SWEEP, "--samples", "4", "--batch-size", "1", "--workers", "0", "--out", str(tmp_path / "s")
+    )
+    assert_refused(status, err, "connection to the scheduler was lost", f"continue with --resume {tmp_path / 's'}")
+    assert len(list((tmp_path / "s" / "parts").glob("*.parquet"))) == 2

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..common.output import OutputBusyError
-from ..errors import Interrupted, OutputError, ParameterError, StudyError
+from ..errors import ClusterError, Interrupted, OutputError, ParameterError, StudyError
 from .common import CONTROLLER_NAMES, add_command, json_report
 
 #: Per command, the study keys and function parameters its flags set, so that an error about one
@@ -189,6 +189,12 @@ def _run_sweep(args: argparse.Namespace) -> int:
             raise
         problem = str(error).removeprefix(f"cannot write {error.path}: ")
         raise OutputError(error.path, problem, f"the finished batches are kept: continue with --resume {out}") from None
+    except ClusterError as error:  # the scheduler went away mid-study
+        if not _has_parts(out):
+            raise
+        problem = str(error).removeprefix(f"Dask scheduler {error.address}: ")
+        hint = f"the finished batches are kept: continue with --resume {out}"
+        raise ClusterError(error.address, f"{problem}; {hint}") from None
     if args.json:
         summary = result.summary()
         print(json_report(args, summary.pop("robot"), summary.pop("scenario"), **summary))

@@ -19,7 +19,7 @@ import uuid
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-from ..errors import ClusterError
+from ..errors import ClusterError, NasmcError
 
 #: Environment variable with the default scheduler address.
 SCHEDULER_VARIABLE = "NASMC_SCHEDULER"
@@ -129,9 +129,34 @@ class Runner:
         try:
             for future in as_completed(futures):
                 done(futures[future], future.result())
-        except BaseException:
+        except NasmcError:
             self.client.cancel(list(futures))
             raise
+        except Exception as error:  # the scheduler went away, a batch killed its workers, ...
+            with contextlib.suppress(Exception):
+                self.client.cancel(list(futures))
+            raise ClusterError(self.address, f"the study stopped: {_dask_failure(error)}") from error
+        except BaseException:
+            with contextlib.suppress(Exception):
+                self.client.cancel(list(futures))
+            raise
+
+
+def _dask_failure(error: Exception) -> str:
+    """What a Dask failure in the middle of a study means, in a line."""
+    name = type(error).__name__
+    try:
+        text = (str(error).splitlines() or [""])[0][:200]
+    except Exception:  # an exception whose own str() fails
+        text = ""
+    if name == "KilledWorker":
+        return (
+            f"a batch of runs killed its worker several times (KilledWorker: {text}): "
+            "a run crashes or exhausts its worker process"
+        )
+    if isinstance(error, OSError) or name in ("CommClosedError", "CancelledError", "FutureCancelledError"):
+        return f"the connection to the scheduler was lost ({name}: {text})"
+    return f"{name}: {text}"
 
 
 @contextlib.contextmanager
@@ -210,7 +235,7 @@ def _remote_runner(address: str, workers: int | None) -> Iterator[Runner]:
         client = Client(address, timeout=CONNECT_TIMEOUT)
     except Exception as error:  # anything the connection raises: nothing has run
         raise ClusterError(address, f"cannot be reached ({type(error).__name__}: {error}); nothing ran") from None
-    with client:
+    try:
         try:
             client.wait_for_workers(max(1, workers or 1), timeout=WORKER_TIMEOUT)
         except TimeoutError:
@@ -219,6 +244,28 @@ def _remote_runner(address: str, workers: int | None) -> Iterator[Runner]:
         runner = Runner(client, address, threads)
         runner.check_workers()
         yield runner
+    except BaseException:
+        # A scheduler lost mid-study: the client's reconnect attempts end in tracebacks Dask logs
+        # while it closes; the study's own error says what happened.
+        with _dask_logs_quiet():
+            client.close()
+        raise
+    client.close()
+
+
+@contextlib.contextmanager
+def _dask_logs_quiet() -> Iterator[None]:
+    """Dask's loggers silenced for the block (restored afterwards; Dask gives some their own level)."""
+    names = [name for name in logging.root.manager.loggerDict if name.split(".")[0] == "distributed"]
+    loggers = [logging.getLogger(name) for name in ["distributed", *names]]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
 
 
 def _listening(host_port: tuple[str, int]) -> None:
