@@ -581,7 +581,7 @@ def test_a_nearly_massless_wrist_names_the_joint_that_sets_a_huge_rate(tmp_path:
     """A 1 ng last link: the design needed 800 kHz and said nothing; every run then took minutes."""
     light = link("l2", 1e-9, (1e-11, 0, 0, 1e-11, 0, 5e-12))
     robot = nasmc.load_arm(arm_urdf(tmp_path / "light.urdf", links=[None, None, light]))
-    with pytest.warns(nasmc.DesignWarning, match=r"need \d+ Hz .* set by joint j2: .* lock it .*--lock j2"):
+    with pytest.warns(nasmc.DesignWarning, match=r"need \d+ Hz for .* sampled loop.*least inertia is j2 .*--lock j2"):
         chosen = scenario(robot, derived=True, duration=0.1)
     assert chosen.control_rate > 20_000
     # Locking it, as advised, brings the design back to an ordinary rate.

@@ -262,16 +262,19 @@ def _reference_for(robot: Robot) -> Reference:
 
 
 def _fast_rate_advice(robot: Robot, design: GainDesign) -> str:
-    """Why the design needs a control rate that makes every run slow: the joint with the fastest designed pole."""
-    joint = int(np.argmax(design.omega))
+    """Why the design needs a control rate that makes every run slow: the loop that asks it, the lightest joint."""
+    family = max(design.lowest_rates, key=design.lowest_rates.__getitem__)
+    law = {"pd": "PD + gravity's", "sliding": "the sliding laws'", "computed_torque": "computed torque's"}.get(
+        family, f"{family}'s"
+    )
+    joint = int(np.argmin(design.inertia))
     name = robot.joint_names[joint]
     unit = "kg" if robot.joint_kinds[joint] == "prismatic" else "kg·m²"
     return (
-        f"{robot.name}: the derived gains need {design.control_rate:g} Hz (as many steps per simulated second, "
-        f"each run will be slow), set by joint {name}: its pole at {design.omega[joint] / (2 * np.pi):.3g} Hz, "
-        f"with {design.inertia[joint]:.3g} {unit} to move (the inertia it feels with the other joints free). "
-        f"Check its links' <inertial> (a tiny mass or inertia), or lock it (locked_joints={{{name!r}: ...}}, "
-        f"--lock {name})"
+        f"{robot.name}: the derived gains need {design.control_rate:g} Hz for {law} sampled loop to keep its gain "
+        "margin (as many steps per simulated second: every run will be slow). The joint that moves the least "
+        f"inertia is {name} ({design.inertia[joint]:.3g} {unit} with the other joints free): check its links' "
+        f"<inertial> (a tiny mass or inertia), or lock it (locked_joints={{{name!r}: ...}}, --lock {name})"
     )
 
 
