@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -20,6 +21,30 @@ namespace nasmc {
 using Model = pinocchio::Model;
 using Data = pinocchio::Data;
 using PinRef = Eigen::Ref<const Eigen::VectorXd>;
+
+namespace {
+
+[[noreturn]] void invalid(const std::string& what) { throw std::invalid_argument("nasmc: " + what); }
+
+// A vector argument of the arm's size (Eigen does not check sizes in a release build).
+void need_size(const char* what, Eigen::Index size, int expected) {
+  if (size != expected)
+    invalid(std::string(what) + " has " + std::to_string(size) + " values; this arm needs " + std::to_string(expected));
+}
+
+// A model the core can use: a fixed-base chain or tree of one-degree-of-freedom joints.
+const Model& checked_model(const Model& model) {
+  if (model.njoints < 2) invalid("the model has no joint: an arm needs at least one degree of freedom");
+  for (int j = 1; j < model.njoints; ++j) {
+    const auto& joint = model.joints[j];
+    if (joint.nv() != 1 || (joint.nq() != 1 && joint.nq() != 2)) {
+      invalid("joint " + model.names[j] + " is not a one-degree-of-freedom revolute, continuous or prismatic joint");
+    }
+  }
+  return model;
+}
+
+}  // namespace
 
 struct Arm::Impl {
   Model model;
@@ -32,13 +57,9 @@ struct Arm::Impl {
   Matrix first;
   Vector velocity;
 
-  explicit Impl(const Model& m) : model(m), data(m) {
+  explicit Impl(const Model& m) : model(checked_model(m)), data(model) {
     for (int j = 1; j < model.njoints; ++j) {
       const auto& joint = model.joints[j];
-      if (joint.nv() != 1 || (joint.nq() != 1 && joint.nq() != 2)) {
-        throw std::invalid_argument("nasmc: joint " + model.names[j] +
-                                    " is not a one-degree-of-freedom revolute, continuous or prismatic joint");
-      }
       (joint.nq() == 2 ? continuous : plain).emplace_back(joint.idx_q(), joint.idx_v());
     }
     config = Vector::Zero(model.nq);
@@ -50,6 +71,7 @@ struct Arm::Impl {
 
   // Robot._config of nasmc.model.robot, entry by entry.
   const Vector& configure(const VectorRef& q) {
+    need_size("q", q.size(), model.nv);
     if (continuous.empty()) {
       config = q;
       return config;
@@ -60,6 +82,14 @@ struct Arm::Impl {
       config[iq + 1] = std::sin(q[iv]);
     }
     return config;
+  }
+
+  // The raw calls' arguments: a configuration of nq values and tangent vectors of nv values.
+  void check_raw(const VectorRef& configuration, const VectorRef* v = nullptr, const char* v_name = "dq",
+                 const VectorRef* a = nullptr, const char* a_name = "ddq") const {
+    need_size("the configuration", configuration.size(), model.nq);
+    if (v != nullptr) need_size(v_name, v->size(), model.nv);
+    if (a != nullptr) need_size(a_name, a->size(), model.nv);
   }
 };
 
@@ -108,18 +138,20 @@ const Matrix& Arm::joint_torque_regressor(const VectorRef& q, const VectorRef& v
   return regressor_raw(impl_->configure(q), v, a);
 }
 
-void Arm::polarised_regressors(const VectorRef& q, const VectorRef& dq, const VectorRef& dq_r,
-                               const VectorRef& ddq_r, Matrix& first, Matrix& second) {
+void Arm::polarised_regressors(const VectorRef& q, const VectorRef& dq, const VectorRef& dq_r, const VectorRef& ddq_r,
+                               Matrix& first, Matrix& second) {
   Impl& s = *impl_;
   const Vector& config = s.configure(q);
+  need_size("dq", dq.size(), s.model.nv);
+  need_size("dq_r", dq_r.size(), s.model.nv);
+  need_size("ddq_r", ddq_r.size(), s.model.nv);
   s.velocity = 0.75 * dq + 0.25 * dq_r;
   first = regressor_raw(config, s.velocity, ddq_r);
   s.velocity = 1.5 * dq - 0.5 * dq_r;
   second = regressor_raw(config, s.velocity, ddq_r);
 }
 
-const Matrix& Arm::regressor(const VectorRef& q, const VectorRef& dq, const VectorRef& dq_r,
-                             const VectorRef& ddq_r) {
+const Matrix& Arm::regressor(const VectorRef& q, const VectorRef& dq, const VectorRef& dq_r, const VectorRef& ddq_r) {
   Impl& s = *impl_;
   polarised_regressors(q, dq, dq_r, ddq_r, s.first, s.regressor);
   s.regressor = (4.0 / 3.0) * s.first + (-1.0 / 3.0) * s.regressor;
@@ -127,27 +159,33 @@ const Matrix& Arm::regressor(const VectorRef& q, const VectorRef& dq, const Vect
 }
 
 const Vector& Arm::aba_raw(const VectorRef& configuration, const VectorRef& dq, const VectorRef& tau) {
+  impl_->check_raw(configuration, &dq, "dq", &tau, "tau");
   return pinocchio::aba(impl_->model, impl_->data, PinRef(configuration), PinRef(dq), PinRef(tau),
                         pinocchio::Convention::LOCAL);
 }
 
 const Vector& Arm::rnea_raw(const VectorRef& configuration, const VectorRef& dq, const VectorRef& ddq) {
+  impl_->check_raw(configuration, &dq, "dq", &ddq, "ddq");
   return pinocchio::rnea(impl_->model, impl_->data, PinRef(configuration), PinRef(dq), PinRef(ddq));
 }
 
 const Vector& Arm::gravity_raw(const VectorRef& configuration) {
+  impl_->check_raw(configuration);
   return pinocchio::computeGeneralizedGravity(impl_->model, impl_->data, PinRef(configuration));
 }
 
 const Matrix& Arm::crba_raw(const VectorRef& configuration) {
+  impl_->check_raw(configuration);
   return pinocchio::crba(impl_->model, impl_->data, PinRef(configuration), pinocchio::Convention::LOCAL);
 }
 
 const Matrix& Arm::coriolis_raw(const VectorRef& configuration, const VectorRef& dq) {
+  impl_->check_raw(configuration, &dq, "dq");
   return pinocchio::computeCoriolisMatrix(impl_->model, impl_->data, PinRef(configuration), PinRef(dq));
 }
 
 const Matrix& Arm::regressor_raw(const VectorRef& configuration, const VectorRef& v, const VectorRef& a) {
+  impl_->check_raw(configuration, &v, "v", &a, "a");
   // libpinocchio instantiates the regressor for plain vectors (not Ref).
   static thread_local Vector cfg, vel, acc;
   cfg = configuration;

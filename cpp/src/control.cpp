@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace nasmc {
 
@@ -21,18 +22,57 @@ double switch_value(Switching kind, double eta, double boundary) {
 }
 
 namespace {
-void check_size(const char* what, const Vector& value, int n) {
-  if (value.size() != n) throw std::invalid_argument(std::string("nasmc: ") + what + " needs one value per joint");
+
+[[noreturn]] void invalid(const std::string& what) { throw std::invalid_argument("nasmc: " + what); }
+
+void check_size(const char* what, Eigen::Index size, int n) {
+  if (size != n)
+    invalid(std::string(what) + " has " + std::to_string(size) + " values; it needs one per joint (" +
+            std::to_string(n) + ")");
 }
+
+// A gain of one finite value per joint (or per adapted parameter), > 0 or (allow_zero) >= 0.
+void check_gain(const char* what, const Vector& value, int n, bool allow_zero = false) {
+  if (value.size() != n)
+    invalid(std::string(what) + " has " + std::to_string(value.size()) + " values; it needs " + std::to_string(n));
+  for (Eigen::Index i = 0; i < value.size(); ++i) {
+    if (!std::isfinite(value[i])) invalid(std::string(what) + " is not finite (entry " + std::to_string(i) + ")");
+    if (allow_zero ? value[i] < 0.0 : value[i] <= 0.0)
+      invalid(std::string(what) + " must be " + (allow_zero ? ">= 0" : "> 0") + " (entry " + std::to_string(i) +
+              " is " + std::to_string(value[i]) + ")");
+  }
+}
+
+void check_switching(Switching switching, double boundary) {
+  const int code = static_cast<int>(switching);
+  if (code < 0 || code > 2) invalid("unknown switching " + std::to_string(code) + " (0 sign, 1 sat, 2 tanh)");
+  if (switching != Switching::sign && !(std::isfinite(boundary) && boundary > 0.0))
+    invalid("sat and tanh switching need a finite boundary width > 0 [rad/s], got " + std::to_string(boundary));
+}
+
 }  // namespace
 
-PDGravity::PDGravity(Arm arm, Vector Kp, Vector Kd) : Controller(std::move(arm)), Kp_(std::move(Kp)), Kd_(std::move(Kd)) {
-  check_size("Kp", Kp_, ndof());
-  check_size("Kd", Kd_, ndof());
+const Vector& Controller::step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                               const VectorRef& ddq_d, double period) {
+  const int n = ndof();
+  check_size("q", q.size(), n);
+  check_size("dq", dq.size(), n);
+  check_size("q_d", q_d.size(), n);
+  check_size("dq_d", dq_d.size(), n);
+  check_size("ddq_d", ddq_d.size(), n);
+  if (!(std::isfinite(period) && period > 0.0))
+    invalid("the control period must be finite and > 0 [s], got " + std::to_string(period));
+  return compute(q, dq, q_d, dq_d, ddq_d, period);
 }
 
-const Vector& PDGravity::step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
-                              const VectorRef&, double) {
+PDGravity::PDGravity(Arm arm, Vector Kp, Vector Kd)
+    : Controller(std::move(arm)), Kp_(std::move(Kp)), Kd_(std::move(Kd)) {
+  check_gain("Kp", Kp_, ndof());
+  check_gain("Kd", Kd_, ndof());
+}
+
+const Vector& PDGravity::compute(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                                 const VectorRef&, double) {
   const Vector& gravity = arm_.gravity(q);
   for (int i = 0; i < ndof(); ++i) tau_[i] = (Kp_[i] * (q_d[i] - q[i]) + Kd_[i] * (dq_d[i] - dq[i])) + gravity[i];
   return tau_;
@@ -40,12 +80,12 @@ const Vector& PDGravity::step(const VectorRef& q, const VectorRef& dq, const Vec
 
 ComputedTorque::ComputedTorque(Arm arm, Vector Kp, Vector Kd)
     : Controller(std::move(arm)), Kp_(std::move(Kp)), Kd_(std::move(Kd)), acceleration_(Vector::Zero(ndof())) {
-  check_size("Kp", Kp_, ndof());
-  check_size("Kd", Kd_, ndof());
+  check_gain("Kp", Kp_, ndof());
+  check_gain("Kd", Kd_, ndof());
 }
 
-const Vector& ComputedTorque::step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d,
-                                   const VectorRef& dq_d, const VectorRef& ddq_d, double) {
+const Vector& ComputedTorque::compute(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d,
+                                      const VectorRef& dq_d, const VectorRef& ddq_d, double) {
   for (int i = 0; i < ndof(); ++i)
     acceleration_[i] = (ddq_d[i] + Kd_[i] * (dq_d[i] - dq[i])) + Kp_[i] * (q_d[i] - q[i]);
   tau_ = arm_.inverse_dynamics(q, dq, acceleration_);
@@ -63,13 +103,14 @@ SlidingMode::SlidingMode(Arm arm, Vector K1, Vector K2, Vector sigma, Switching 
       model_torque_(Vector::Zero(ndof())),
       switching_(switching),
       boundary_(boundary) {
-  check_size("K1", K1_, ndof());
-  check_size("K2", K2_, ndof());
-  check_size("sigma", sigma_, ndof());
+  check_gain("K1", K1_, ndof());
+  check_gain("K2", K2_, ndof(), true);
+  check_gain("sigma", sigma_, ndof());
+  check_switching(switching_, boundary_);
 }
 
-const Vector& SlidingMode::step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
-                                const VectorRef& ddq_d, double) {
+const Vector& SlidingMode::compute(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                                   const VectorRef& ddq_d, double) {
   const int n = ndof();
   for (int i = 0; i < n; ++i) {
     const double error = q_d[i] - q[i];
@@ -102,16 +143,25 @@ AdaptiveSlidingMode::AdaptiveSlidingMode(Arm arm, Vector K1, Vector K2, Vector s
       eta_(Vector::Zero(ndof())),
       dq_r_(Vector::Zero(ndof())),
       ddq_r_(Vector::Zero(ndof())) {
-  check_size("K1", K1_, ndof());
-  check_size("K2", K2_, ndof());
-  check_size("sigma", sigma_, ndof());
-  const auto count = static_cast<Eigen::Index>(adaptation_.columns.size());
-  if (adaptation_.Lambda.size() != count || adaptation_.theta0.size() != count || adaptation_.lower.size() != count ||
-      adaptation_.upper.size() != count)
-    throw std::invalid_argument("nasmc: Lambda, theta0 and the bounds need one value per adapted parameter");
+  check_gain("K1", K1_, ndof());
+  check_gain("K2", K2_, ndof(), true);
+  check_gain("sigma", sigma_, ndof());
+  check_switching(switching_, boundary_);
+  const auto count = static_cast<int>(adaptation_.columns.size());
+  check_gain("Lambda", adaptation_.Lambda, count, true);
+  if (adaptation_.theta0.size() != count || adaptation_.lower.size() != count || adaptation_.upper.size() != count)
+    invalid("theta0, lower and upper need one value per adapted parameter (" + std::to_string(count) + ")");
+  if (!adaptation_.theta0.allFinite()) invalid("theta0 is not finite");
+  for (int j = 0; j < count; ++j)
+    if (!(adaptation_.lower[j] <= adaptation_.upper[j]))  // also NaN
+      invalid("the projection box needs lower <= upper (parameter " + std::to_string(j) + ")");
+  if (!(std::isfinite(adaptation_.leakage) && adaptation_.leakage >= 0.0))
+    invalid("the leakage must be finite and >= 0 [1/s], got " + std::to_string(adaptation_.leakage));
   const int parameters = 10 * arm_.body_count();
   for (int column : adaptation_.columns)
-    if (column < 0 || column >= parameters) throw std::invalid_argument("nasmc: an adapted column is out of range");
+    if (column < 0 || column >= parameters)
+      invalid("adapted column " + std::to_string(column) + " is out of range (the regressor has " +
+              std::to_string(parameters) + " columns)");
   theta_ = adaptation_.theta0;
 }
 
@@ -120,8 +170,8 @@ void AdaptiveSlidingMode::reset() {
   eta_.setZero();
 }
 
-const Vector& AdaptiveSlidingMode::step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d,
-                                        const VectorRef& dq_d, const VectorRef& ddq_d, double period) {
+const Vector& AdaptiveSlidingMode::compute(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d,
+                                           const VectorRef& dq_d, const VectorRef& ddq_d, double period) {
   const int n = ndof();
   for (int i = 0; i < n; ++i) {
     const double error = q_d[i] - q[i];
@@ -130,6 +180,8 @@ const Vector& AdaptiveSlidingMode::step(const VectorRef& q, const VectorRef& dq,
     dq_r_[i] = dq_d[i] + sigma_[i] * error;
     ddq_r_[i] = ddq_d[i] + sigma_[i] * error_rate;
   }
+  if (theta_.size() != static_cast<Eigen::Index>(adaptation_.columns.size()))
+    invalid("the estimate has " + std::to_string(theta_.size()) + " values; it needs one per adapted parameter");
   arm_.polarised_regressors(q, dq, dq_r_, ddq_r_, first_, second_);  // Eq. 11, two Pinocchio calls
   tau_.setZero();
   const double decay = period * adaptation_.leakage;

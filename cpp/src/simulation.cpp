@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace nasmc {
 
@@ -13,14 +15,73 @@ using RowOut = Eigen::Map<Vector>;
 
 struct Stages {
   Vector q2, v2, q3, v3, q4, v4, a1, a2, a3;
-  explicit Stages(int n)
-      : q2(n), v2(n), q3(n), v3(n), q4(n), v4(n), a1(n), a2(n), a3(n) {}
+  explicit Stages(int n) : q2(n), v2(n), q3(n), v3(n), q4(n), v4(n), a1(n), a2(n), a3(n) {}
 };
+
+[[noreturn]] void invalid(const std::string& what) { throw std::invalid_argument("nasmc: " + what); }
+
+void need_size(const char* what, Eigen::Index size, int n) {
+  if (size != n)
+    invalid(std::string(what) + " has " + std::to_string(size) + " values; it needs one per joint (" +
+            std::to_string(n) + ")");
+}
+
+// The plants: not null, each of the controller's size, one change step per change, in order.
+void check_plant(const Controller& controller, const Plant& plant, std::size_t plant_index) {
+  if (plant.arms.empty() || plant.change_steps.size() + 1 != plant.arms.size())
+    invalid("give one plant, and one change step per plant after the first");
+  for (const Arm* arm : plant.arms) {
+    if (arm == nullptr) invalid("a plant is null");
+    if (arm->ndof() != controller.ndof())
+      invalid("a plant has " + std::to_string(arm->ndof()) + " degrees of freedom, the controller " +
+              std::to_string(controller.ndof()));
+  }
+  long previous = 0;
+  for (long change : plant.change_steps) {
+    if (change < previous) invalid("the plant change steps must be >= 0 and in increasing order");
+    previous = change;
+  }
+  if (plant_index >= plant.arms.size()) invalid("plant_index is out of range");
+}
+
+// Everything run_steps can check before the first step (see simulation.hpp).
+void check_run(Controller& controller, const Plant& plant, std::size_t plant_index, const Inputs& in, const Logs& logs,
+               long steps, int substeps, double period, double velocity_bound, long begin, long end) {
+  const long n = controller.ndof();
+  if (steps < 1 || substeps < 1) invalid("steps and substeps must be >= 1");
+  // Row offsets up to (steps · substeps) · n must fit in a long.
+  if (steps > std::numeric_limits<long>::max() / substeps / std::max(n, 1L) - 1)
+    invalid("steps = " + std::to_string(steps) + " is too large");
+  if (!(std::isfinite(period) && period > 0.0)) invalid("the control period must be finite and > 0 [s]");
+  if (!(velocity_bound > 0.0)) invalid("the velocity bound must be > 0 [rad/s]");
+  if (begin < 0 || end > steps || begin > end) invalid("the steps [begin, end) are out of range");
+  if (in.delay < 0) invalid("the sensor delay must be >= 0 [control periods]");
+  check_plant(controller, plant, plant_index);
+  if (!in.q_des || !in.dq_des || !in.ddq_des || !in.applied || !logs.q || !logs.dq || !logs.tau)
+    invalid("the reference, the disturbance and the q, dq and tau logs are required");
+  if ((in.position_noise == nullptr) != (in.velocity_noise == nullptr)) invalid("give both sensor noises or neither");
+  if (in.torque_limit != nullptr && logs.saturated == nullptr) invalid("a torque limit needs the saturation counts");
+  if (logs.eta != nullptr && controller.sliding_variable() == nullptr)
+    invalid("this controller has no sliding variable to log");
+  if (logs.theta != nullptr && controller.estimate() == nullptr) invalid("this controller has no estimate to log");
+  for (long i = 0; i < n; ++i) {
+    if (in.torque_limit != nullptr && !(in.torque_limit[i] > 0.0))  // also NaN; +inf is no limit
+      invalid("the torque limit of joint " + std::to_string(i) + " must be > 0 [N·m]");
+    if (in.resolution != nullptr && !(std::isfinite(in.resolution[i]) && in.resolution[i] > 0.0))
+      invalid("the encoder resolution of joint " + std::to_string(i) + " must be finite and > 0");
+  }
+}
 }  // namespace
 
 double rk4(Arm& arm, const VectorRef& q, const VectorRef& dq, const VectorRef& u, double h, Eigen::Ref<Vector> q_out,
            Eigen::Ref<Vector> dq_out) {
   const int n = arm.ndof();
+  need_size("q", q.size(), n);
+  need_size("dq", dq.size(), n);
+  need_size("u", u.size(), n);
+  need_size("q_out", q_out.size(), n);
+  need_size("dq_out", dq_out.size(), n);
+  if (!(std::isfinite(h) && h > 0.0)) invalid("the RK4 step h must be finite and > 0 [s]");
   static thread_local Stages s(0);
   if (s.q2.size() != n) s = Stages(n);
   const double half = 0.5 * h;
@@ -54,10 +115,12 @@ double rk4(Arm& arm, const VectorRef& q, const VectorRef& dq, const VectorRef& u
   return finite ? largest : std::numeric_limits<double>::quiet_NaN();
 }
 
-long run_steps(Controller& controller, Plant& plant, std::size_t& plant_index, const Inputs& in, Logs& logs,
-               long steps, int substeps, double period, double velocity_bound, long begin, long end) {
+long run_steps(Controller& controller, Plant& plant, std::size_t& plant_index, const Inputs& in, Logs& logs, long steps,
+               int substeps, double period, double velocity_bound, long begin, long end) {
+  check_run(controller, plant, plant_index, in, logs, steps, substeps, period, velocity_bound, begin, end);
   const int n = controller.ndof();
   const double h = period / substeps;
+  const bool sensor = in.position_noise != nullptr || in.resolution != nullptr || in.delay > 0;
   Vector measured_q(n), measured_dq(n), tau(n), u(n);
   Vector scratch[2][2] = {{Vector(n), Vector(n)}, {Vector(n), Vector(n)}};
   Vector* estimate = controller.estimate();
@@ -67,13 +130,18 @@ long run_steps(Controller& controller, Plant& plant, std::size_t& plant_index, c
     RowOut q(logs.q + k * n, n), dq(logs.dq + k * n, n);
     const double* q_seen = q.data();
     const double* dq_seen = dq.data();
-    if (in.position_noise != nullptr) {  // the sensor: delay, noise, quantisation
+    if (sensor) {  // the sensor: delay, noise, quantisation
       const long sample = std::max(k - in.delay, 0L);
       for (int i = 0; i < n; ++i) {
-        double value = logs.q[sample * n + i] + in.position_noise[sample * n + i];
+        double value = logs.q[sample * n + i];
+        double rate = logs.dq[sample * n + i];
+        if (in.position_noise != nullptr) {
+          value += in.position_noise[sample * n + i];
+          rate += in.velocity_noise[sample * n + i];
+        }
         if (in.resolution != nullptr) value = std::nearbyint(value / in.resolution[i]) * in.resolution[i];
         measured_q[i] = value;
-        measured_dq[i] = logs.dq[sample * n + i] + in.velocity_noise[sample * n + i];
+        measured_dq[i] = rate;
       }
       q_seen = measured_q.data();
       dq_seen = measured_dq.data();
@@ -94,7 +162,7 @@ long run_steps(Controller& controller, Plant& plant, std::size_t& plant_index, c
     }
     std::copy_n(tau.data(), n, logs.tau + k * n);
     if (logs.eta != nullptr) std::copy_n(controller.sliding_variable()->data(), n, logs.eta + k * n);
-    if (plant_index + 1 < plant.arms.size() && plant.change_steps[plant_index] == k) ++plant_index;
+    while (plant_index + 1 < plant.arms.size() && plant.change_steps[plant_index] == k) ++plant_index;
     Arm& arm = *plant.arms[plant_index];
     RowOut q_end(logs.q + (k + 1) * n, n), dq_end(logs.dq + (k + 1) * n, n);
     double fastest = 0.0;

@@ -7,7 +7,9 @@
 //   paper_run URDF [DURATION_S]
 //
 // prints one line per control step: t, τ1, τ2 [N·m] (17 significant digits), the same numbers as
-// nasmc.paper.run(duration=DURATION_S, vibration=False) in Python.
+// nasmc.paper.run(duration=DURATION_S, vibration=False) in Python. Bad input (a URDF that does not
+// load or is not a two-joint arm, a duration that is not a number in (0, 1000] s) is one line on
+// stderr and exit status 2: the core and Pinocchio report it as exceptions, caught here.
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
 #include <pinocchio/parsers/urdf.hpp>
@@ -15,7 +17,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <numeric>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -48,16 +52,19 @@ void payload(double t, double* tau) {
   if (t >= 8.0 && t < 10.0) tau[0] = 0.15, tau[1] = 0.25;
 }
 
-}  // namespace
+// The duration argument [s]: a number in (0, 1000].
+double duration_argument(const char* text) {
+  char* end = nullptr;
+  const double duration = std::strtod(text, &end);
+  if (end == text || *end != '\0' || !(duration > 0.0 && duration <= 1000.0))
+    throw std::invalid_argument(std::string("DURATION_S must be a number of seconds in (0, 1000], got '") + text + "'");
+  return duration;
+}
 
-int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: %s URDF [DURATION_S]\n", argv[0]);
-    return 2;
-  }
-  const double duration = argc > 2 ? std::atof(argv[2]) : 1.0;
+// The paper's run on the arm of `urdf` for `duration` seconds; prints t, τ1, τ2 per step.
+int paper_run(const std::string& urdf, double duration) {
   pinocchio::Model model;
-  pinocchio::urdf::buildModel(std::string(argv[1]), model);
+  pinocchio::urdf::buildModel(urdf, model);
   model.gravity.linear() << 0.0, 0.0, -9.807;
 
   nasmc::Arm plant(model);
@@ -73,16 +80,18 @@ int main(int argc, char** argv) {
   const nasmc::Vector K1 = (nasmc::Vector(2) << 80.0, 60.0).finished();
   const nasmc::Vector K2 = (nasmc::Vector(2) << 2.0, 1.5).finished();
   const nasmc::Vector sigma = nasmc::Vector::Constant(2, 5.0);
+  // Throws std::invalid_argument (K1 has 2 values; it needs n) for an arm that has not two joints.
   nasmc::AdaptiveSlidingMode controller(nasmc::Arm(model), K1, K2, sigma, adaptation, nasmc::Switching::sign, 1.0);
 
   const long steps = std::lround(duration * kRate);
-  std::vector<double> q_des(steps * n), dq_des(steps * n), ddq_des(steps * n), applied(steps * n);
-  for (long k = 0; k < steps; ++k) {
+  const auto rows = static_cast<std::size_t>(steps), width = static_cast<std::size_t>(n);
+  std::vector<double> q_des(rows * width), dq_des(rows * width), ddq_des(rows * width), applied(rows * width);
+  for (std::size_t k = 0; k < rows; ++k) {
     const double t = static_cast<double>(k) / kRate;
-    reference(t, &q_des[k * n], &dq_des[k * n], &ddq_des[k * n]);
-    payload(t, &applied[k * n]);
+    reference(t, &q_des[k * width], &dq_des[k * width], &ddq_des[k * width]);
+    payload(t, &applied[k * width]);
   }
-  std::vector<double> q((steps + 1) * n), dq((steps + 1) * n, 0.0), tau(steps * n), eta(steps * n);
+  std::vector<double> q((rows + 1) * width), dq((rows + 1) * width, 0.0), tau(rows * width), eta(rows * width);
   std::copy_n(q_des.begin(), n, q.begin());  // at rest at q_d(0)
 
   nasmc::Inputs inputs;
@@ -103,7 +112,22 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "diverged after step %ld\n", diverged);
     return 1;
   }
-  for (long k = 0; k < steps; ++k)
-    std::printf("%.17g %.17g %.17g\n", static_cast<double>(k) / kRate, tau[k * n], tau[k * n + 1]);
+  for (std::size_t k = 0; k < rows; ++k)
+    std::printf("%.17g %.17g %.17g\n", static_cast<double>(k) / kRate, tau[k * width], tau[k * width + 1]);
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || argc > 3) {
+    std::fprintf(stderr, "usage: %s URDF [DURATION_S]\n", argv[0]);
+    return 2;
+  }
+  try {
+    return paper_run(argv[1], argc > 2 ? duration_argument(argv[2]) : 1.0);
+  } catch (const std::exception& error) {  // bad input: Pinocchio's and the core's exceptions
+    std::fprintf(stderr, "paper_run: %s\n", error.what());
+    return 2;
+  }
 }

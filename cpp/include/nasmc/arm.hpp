@@ -24,6 +24,10 @@ using PinocchioModel = pinocchio::ModelTpl<double, 0, pinocchio::JointCollection
 
 /// A fixed-base arm with one-degree-of-freedom joints (revolute, continuous, prismatic).
 ///
+/// Its methods throw std::invalid_argument, naming the argument, for a vector of the wrong size
+/// (one value per degree of freedom; nq values for the *_raw calls' configuration), and its
+/// constructors for a model without a joint or with another kind of joint.
+///
 /// Every method takes joint coordinates: one angle [rad] or displacement [m] per degree of
 /// freedom, also for continuous joints, whose (cos, sin) pair in Pinocchio's configuration is
 /// computed here exactly as nasmc.Robot.configuration does it. Each Arm owns its Pinocchio Data;
@@ -32,8 +36,11 @@ class Arm {
  public:
   /// An arm from a Pinocchio model (copied).
   explicit Arm(const PinocchioModel& model);
-  /// An arm from Pinocchio's text serialisation of a Model (Python: ``model.saveToString()``);
-  /// defined in the library nasmc_serialization.
+  /// An arm from Pinocchio's text serialisation of a Model (``Model::saveToString()``), defined in
+  /// the library nasmc_serialization. The model is rebuilt from its joints, parents, placements,
+  /// inertias and armature with Pinocchio's addJoint, so tables that disagree with the joints do
+  /// no harm. The text must come from Pinocchio's serialiser: boost parses it trusting its vector
+  /// sizes (a count larger than the text is refused first, a negative one cannot be caught).
   static Arm from_string(const std::string& serialized);
   Arm(const Arm& other);
   Arm& operator=(const Arm& other);

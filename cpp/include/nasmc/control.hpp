@@ -3,6 +3,9 @@
 // Notation (the paper, Mustafa, Hamarash and Crane 2020): Δq = q_d − q, the sliding variable
 // η = Δq̇ + σ Δq (Eq. 3), the reference motion dq_r = dq_d + σ Δq, ddq_r = ddq_d + σ Δq̇, and the
 // Slotine–Li regressor Y with Y θ = M ddq_r + C(q, dq) dq_r + g (Eq. 11).
+//
+// Bad input is an std::invalid_argument whose message names the argument: a vector without one
+// value per joint, a gain that is not finite or not positive, a period that is not > 0.
 #pragma once
 
 #include <memory>
@@ -12,7 +15,8 @@
 
 namespace nasmc {
 
-/// The switching term s(η): the paper's sign, or a boundary layer of width `boundary` [rad/s].
+/// The switching term s(η): the paper's sign, or a boundary layer of width `boundary` [rad/s]
+/// (finite and > 0 for sat and tanh; not used by sign).
 enum class Switching { sign = 0, sat = 1, tanh = 2 };
 
 /// s(η) for one entry.
@@ -23,9 +27,11 @@ class Controller {
  public:
   explicit Controller(Arm arm) : arm_(std::move(arm)), tau_(Vector::Zero(arm_.ndof())) {}
   virtual ~Controller() = default;
-  /// The torque τ [N·m] for this period; updates the internal state over `period` [s].
-  virtual const Vector& step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
-                             const VectorRef& ddq_d, double period) = 0;
+  /// The torque τ [N·m] for this period; updates the internal state over `period` [s]. Checks
+  /// that each vector has one value per joint and that the period is finite and > 0, then
+  /// runs the law (compute()).
+  const Vector& step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                     const VectorRef& ddq_d, double period);
   /// Return the internal state to its initial value.
   virtual void reset() {}
   /// η of the last step (Eq. 3), or nullptr for a law without one.
@@ -37,40 +43,50 @@ class Controller {
   int ndof() const { return arm_.ndof(); }
 
  protected:
+  /// The law itself, on arguments that step() checked.
+  virtual const Vector& compute(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                                const VectorRef& ddq_d, double period) = 0;
   Arm arm_;
   Vector tau_;
 };
 
-/// τ = Kp Δq + Kd Δq̇ + ĝ(q) (Takegaki and Arimoto 1981); nasmc.PDGravity.
+/// τ = Kp Δq + Kd Δq̇ + ĝ(q) (Takegaki and Arimoto 1981); nasmc.PDGravity. Kp, Kd > 0.
 class PDGravity : public Controller {
  public:
   PDGravity(Arm arm, Vector Kp, Vector Kd);
-  const Vector& step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
-                     const VectorRef& ddq_d, double period) override;
+
+ protected:
+  const Vector& compute(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                        const VectorRef& ddq_d, double period) override;
 
  private:
   Vector Kp_, Kd_;
 };
 
-/// τ = RNEA(q, q̇, q̈_d + Kd Δq̇ + Kp Δq) of the model; nasmc.ComputedTorque.
+/// τ = RNEA(q, q̇, q̈_d + Kd Δq̇ + Kp Δq) of the model; nasmc.ComputedTorque. Kp, Kd > 0.
 class ComputedTorque : public Controller {
  public:
   ComputedTorque(Arm arm, Vector Kp, Vector Kd);
-  const Vector& step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
-                     const VectorRef& ddq_d, double period) override;
+
+ protected:
+  const Vector& compute(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                        const VectorRef& ddq_d, double period) override;
 
  private:
   Vector Kp_, Kd_, acceleration_;
 };
 
 /// τ = M̂ ddq_r + Ĉ dq_r + ĝ + K1 η + K2 s(η), by RNEA and Ĉ (dq_r − dq); nasmc.SlidingMode.
+/// K1, σ > 0, K2 ≥ 0.
 class SlidingMode : public Controller {
  public:
   SlidingMode(Arm arm, Vector K1, Vector K2, Vector sigma, Switching switching, double boundary);
-  const Vector& step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
-                     const VectorRef& ddq_d, double period) override;
   void reset() override { eta_.setZero(); }
   const Vector* sliding_variable() const override { return &eta_; }
+
+ protected:
+  const Vector& compute(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                        const VectorRef& ddq_d, double period) override;
 
  private:
   Vector K1_, K2_, sigma_, eta_, dq_r_, ddq_r_, model_torque_;
@@ -78,26 +94,29 @@ class SlidingMode : public Controller {
   double boundary_;
 };
 
-/// Options of the adaptation law of AdaptiveSlidingMode.
+/// Options of the adaptation law of AdaptiveSlidingMode (its constructor checks them: one value
+/// of Λ ≥ 0, finite θ̂(0) and bounds lower ≤ upper per adapted column, ν finite and ≥ 0).
 struct Adaptation {
-  Vector Lambda;           ///< Adaptation gain per adapted parameter.
-  Vector theta0;           ///< θ̂(0), the leakage's target.
-  Vector lower, upper;     ///< Projection box (±inf for none).
-  double leakage = 0.0;    ///< ν [1/s] of the σ-modification.
+  Vector Lambda;             ///< Adaptation gain per adapted parameter.
+  Vector theta0;             ///< θ̂(0), the leakage's target.
+  Vector lower, upper;       ///< Projection box (±inf for none).
+  double leakage = 0.0;      ///< ν [1/s] of the σ-modification.
   std::vector<int> columns;  ///< Columns of Y that are adapted (all, or the base parameters').
 };
 
 /// τ = Y θ̂ + K1 η + K2 s(η) (Eq. 13), then θ̂ += T Λ ⊙ Yᵀ η − T ν (θ̂ − θ̂(0)), projected onto
-/// the box; nasmc.AdaptiveSlidingMode (and nasmc.SlotineLi with K2 = 0).
+/// the box; nasmc.AdaptiveSlidingMode (and nasmc.SlotineLi with K2 = 0). K1, σ > 0, K2 ≥ 0.
 class AdaptiveSlidingMode : public Controller {
  public:
   AdaptiveSlidingMode(Arm arm, Vector K1, Vector K2, Vector sigma, Adaptation adaptation, Switching switching,
                       double boundary);
-  const Vector& step(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
-                     const VectorRef& ddq_d, double period) override;
   void reset() override;
   const Vector* sliding_variable() const override { return &eta_; }
   Vector* estimate() override { return &theta_; }
+
+ protected:
+  const Vector& compute(const VectorRef& q, const VectorRef& dq, const VectorRef& q_d, const VectorRef& dq_d,
+                        const VectorRef& ddq_d, double period) override;
 
  private:
   Vector K1_, K2_, sigma_;

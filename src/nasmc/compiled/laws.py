@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import ModelError, ParameterError
 from . import SWITCH_CODES, core
 
 #: The ``name`` of each law the core implements.
@@ -28,7 +29,7 @@ def compiled_arm(robot: Any) -> Any:
 
 
 def prototype_arm(robot: Any) -> Any:
-    """The core's model of a robot, made once per robot from Pinocchio's own text serialisation.
+    """The core's model of a robot, made once per robot through Pinocchio's own text serialisation.
 
     It is kept outside the robot (robots still pickle) and dropped with it. The core reads the
     model at the robot's first use: derive a new robot (e.g. ``with_parameters``) rather than
@@ -37,7 +38,13 @@ def prototype_arm(robot: Any) -> Any:
     key = id(robot)
     arm = _PROTOTYPES.get(key)
     if arm is None:
-        arm = core().Arm(robot.model.saveToString().encode())
+        try:
+            arm = core().Arm(robot.model)
+        except ValueError as error:  # a model changed in place into one the core cannot use
+            raise ModelError(
+                f"the compiled core cannot use this robot's model: {_problem(error)}; build the robot from its URDF "
+                "(or with Robot.with_parameters) instead of changing robot.model in place"
+            ) from None
         _PROTOTYPES[key] = arm
         weakref.finalize(robot, _PROTOTYPES.pop, key, None)
     return arm
@@ -48,10 +55,26 @@ def compiled_law(controller: Any) -> Any:
 
     Raises:
         ValueError: The controller's name is not one of :data:`COMPILED_LAWS`.
+        ParameterError: A gain the core refuses (not finite, not positive, of the wrong size): one
+            changed on the controller after it was made.
     """
-    extension, name = core(), controller.name
+    name = controller.name
     if name not in COMPILED_LAWS:
         raise ValueError(f"the compiled core has no law {name!r}")
+    try:
+        return _build_law(controller, name)
+    except (TypeError, ValueError) as error:
+        raise ParameterError(
+            "controller",
+            name,
+            f"the compiled core refuses its settings: {_problem(error)}; set gains when making the controller "
+            "(its constructor checks them), not by changing its attributes afterwards",
+        ) from None
+
+
+def _build_law(controller: Any, name: str) -> Any:
+    """The core's law for a controller whose name is one of :data:`COMPILED_LAWS`."""
+    extension = core()
     arm = compiled_arm(controller.robot)
     if name in ("pd_gravity", "computed_torque"):
         build = extension.pd_gravity if name == "pd_gravity" else extension.computed_torque
@@ -81,3 +104,8 @@ def compiled_law(controller: Any) -> Any:
 
 def _vector(value: Any) -> NDArray[np.float64]:
     return np.ascontiguousarray(value, dtype=np.float64).reshape(-1)
+
+
+def _problem(error: Exception) -> str:
+    """The core's message without its ``nasmc:`` prefix."""
+    return str(error).removeprefix("nasmc: ")

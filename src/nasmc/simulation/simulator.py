@@ -291,7 +291,8 @@ def run_loop(plan: RunPlan, logs: RunLogs, progress: Callable[[float], None] | N
         if eta_log is not None:
             eta_log[k] = controller.sliding_variable
         if changes and changes[0][0] == k:
-            plant = changes.pop(0)[1]
+            while changes and changes[0][0] == k:  # changes at the same step: the last one holds
+                plant = changes.pop(0)[1]
             integrate = rk4_step(plant, period / substeps)
         if substeps == 1:
             q, dq = q_log[k + 1], dq_log[k + 1]
