@@ -254,6 +254,25 @@ def test_a_gains_file_of_a_controller_the_study_does_not_run_is_refused(tmp_path
     assert raised.value.key == "gains_file"
 
 
+def test_a_sampled_whole_number_factor_takes_each_value_equally_often() -> None:
+    """A Latin hypercube of 4000 points over delay_steps 0..3 puts exactly 1000 on each.
+
+    Rounding a uniform number gave 0 and 3 only half the share of 1 and 2.
+    """
+    chosen = parse_study({**TINY, "samples": 4000, "factors": {"delay_steps": {"low": 0, "high": 3}}})
+    values = [point["delay_steps"] for point in chosen.points()]
+    assert sorted(set(values)) == [0, 1, 2, 3]
+    assert [values.count(v) for v in range(4)] == [1000, 1000, 1000, 1000]
+
+
+def test_a_whole_number_grid_with_more_points_than_numbers_is_refused() -> None:
+    definition = {**TINY, "sampling": "grid", "factors": {"delay_steps": {"low": 0, "high": 3, "count": 10}}}
+    definition.pop("samples")
+    with pytest.raises(StudyError, match="repeat some") as raised:
+        parse_study(definition)
+    assert raised.value.key == "factors.delay_steps.count"
+
+
 def test_a_factor_for_a_body_the_arm_has_not_is_refused_naming_the_bodies() -> None:
     with pytest.raises(StudyError, match="the bodies are joint1, joint2") as raised:
         study({**TINY, "factors": {"mass_scale": {"wrist": [1.1]}}}, workers=0, progress=None)

@@ -153,6 +153,8 @@ class Factor:
         if self.levels is not None:
             return self.levels[min(int(u * len(self.levels)), len(self.levels) - 1)]
         low, high = float(self.low), float(self.high)  # type: ignore[arg-type]
+        if self.integer and not self.log:  # each whole number in [low, high] equally likely (rounding halves the ends)
+            return min(int(low + math.floor(u * (high - low + 1))), int(high))
         value = math.exp(math.log(low) + u * (math.log(high) - math.log(low))) if self.log else low + u * (high - low)
         return self._cast(value)
 
@@ -531,6 +533,11 @@ def _range(key: str, name: str, spec: Mapping[str, Any], lower: float | None, st
     if not low < high:
         raise StudyError(key, f"empty range: low = {low} must be below high = {high}")
     count = _integer(key + ".count", spec.get("count"), minimum=1, maximum=MAX_RUNS)
+    if integer and count is not None and count > high - low + 1:
+        raise StudyError(
+            key + ".count",
+            f"{count} grid points on the whole numbers {low}..{high} repeat some; use count <= {high - low + 1}",
+        )
     log = _boolean(key + ".log", spec.get("log", False))
     if log and low <= 0:
         raise StudyError(key + ".low", "a log range needs low > 0")
