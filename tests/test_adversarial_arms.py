@@ -625,3 +625,27 @@ def test_pd_gravitys_inertial_load_is_named_when_it_exceeds_the_judged_error(tmp
     rows = {row.controller: row for row in compare(chosen).rows}
     assert np.max(rows["pd_gravity"].err_max_deg) > 0.5  # what the warning predicted, measured
     assert all(np.max(row.err_max_deg) < 0.5 for name, row in rows.items() if name != "pd_gravity")
+
+
+def test_a_file_with_a_presets_name_but_other_masses_gets_derived_gains(tmp_path: Path):
+    """<robot name="ur5"> with the UR5's joints but a heavier forearm got the UR5 preset's hand-checked gains."""
+    import shutil
+
+    from nasmc.model.catalog import example_urdf, two_link_urdf
+
+    if not example_urdf("ur5").is_file():
+        pytest.skip("example-robot-data is not installed")
+    same = shutil.copy(example_urdf("ur5"), tmp_path / "same.urdf")
+    assert scenario(nasmc.Robot.from_urdf(same)).name == "ur5 preset"
+    text = Path(same).read_text(encoding="utf-8")
+    forearm = text.index('<link name="forearm_link">')
+    mass = text.index('<mass value="', forearm)
+    end = text.index('"', mass + len('<mass value="'))
+    heavier = text[: mass + len('<mass value="')] + "4.0" + text[end:]
+    other = tmp_path / "other.urdf"
+    other.write_text(heavier, encoding="utf-8")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", nasmc.NasmcWarning)
+        assert "defaults derived" in scenario(nasmc.Robot.from_urdf(other), duration=0.5).name
+    # The paper's arm by its path (gravity 9.81, not the paper's 9.807) is still the paper's preset.
+    assert scenario(nasmc.Robot.from_urdf(two_link_urdf())).name.startswith("two_link preset")

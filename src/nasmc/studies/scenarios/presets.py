@@ -76,13 +76,31 @@ def scenario(
 
 
 def preset_name(robot: Robot) -> str | None:
-    """The preset whose URDF content this robot has (``<robot name>`` and joints), or None."""
+    """The preset whose URDF content this robot has (``<robot name>``, joints and inertias), or None.
+
+    A file with a preset's name and joints but other masses (a UR5 description with a tool in it,
+    a vendor's other numbers) is not the preset: its hand-checked gains were made for the preset's
+    dynamics, so it gets derived ones.
+    """
     own = robot.model.name
     for name in PRESETS:
         robot_name, joints = _preset_content(name)
-        if own == robot_name and robot.joint_names == joints:
+        if own == robot_name and robot.joint_names == joints and _same_dynamics(robot, name):
             return name
     return None
+
+
+def _same_dynamics(robot: Robot, name: str) -> bool:
+    """Whether the robot's inertial parameters are the preset's (gravity may differ: 9.81 or the paper's 9.807)."""
+    parameters = _preset_parameters(name)
+    mine = robot.parameters
+    return mine.shape == parameters.shape and bool(np.allclose(mine, parameters, rtol=1e-9, atol=1e-12))
+
+
+@cache
+def _preset_parameters(name: str) -> np.ndarray:
+    """The preset example's standard parameters."""
+    return Robot.example(name).parameters
 
 
 @cache
