@@ -864,3 +864,11 @@ def test_a_scheduler_lost_mid_sweep_says_the_finished_batches_are_kept(tmp_path,
     )
     assert_refused(status, err, "connection to the scheduler was lost", f"continue with --resume {tmp_path / 's'}")
     assert len(list((tmp_path / "s" / "parts").glob("*.parquet"))) == 2
+
+
+def test_workers_0_runs_here_even_with_a_scheduler_in_the_environment(monkeypatch, quick_connect) -> None:
+    """A NASMC_SCHEDULER left in a shell must not send a --workers 0 study (or this test suite) elsewhere."""
+    monkeypatch.setenv(cluster.SCHEDULER_VARIABLE, "tcp://127.0.0.1:1")
+    assert study(TINY, workers=0, progress=None).address == "serial"
+    with pytest.raises(ClusterError, match=r"tcp://127\.0\.0\.1:1"):
+        study(TINY, workers=1, progress=None)

@@ -164,9 +164,9 @@ def connect(workers: int | None = None, scheduler: str | None = None) -> Iterato
     """A :class:`Runner` for the duration of a ``with`` block.
 
     Args:
-        workers: 0 runs in this process; for a LocalCluster the number of worker processes
-            (default one per core); with a scheduler, the number of its workers to wait for
-            (default 1).
+        workers: 0 runs in this process (even with ``$NASMC_SCHEDULER`` set); for a LocalCluster
+            the number of worker processes (default one per core); with a scheduler, the number of
+            its workers to wait for (default 1).
         scheduler: ``tcp://HOST:PORT`` of an existing scheduler; default ``$NASMC_SCHEDULER``,
             else a LocalCluster.
 
@@ -174,7 +174,8 @@ def connect(workers: int | None = None, scheduler: str | None = None) -> Iterato
         ClusterError: The scheduler cannot be reached, has no workers, or its workers cannot run
             nasmc (nothing has run).
     """
-    address = scheduler or os.environ.get(SCHEDULER_VARIABLE) or None
+    # workers=0 (this process) outranks the environment variable, not an explicit scheduler
+    address = scheduler or (None if workers == 0 else os.environ.get(SCHEDULER_VARIABLE)) or None
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
         raise ClusterError(address or "local", f"--workers {workers!r}: use 0 (this process) or more")
     cores = os.cpu_count() or 1
