@@ -548,6 +548,8 @@ def test_a_silly_number_of_workers_is_refused_before_any_process_starts(tmp_path
         (("sweep", "--robot", "two_link", "--mass", "1.3:0.7"), ("--mass", "empty range")),
         (("sweep", "--robot", "two_link", "--controllers", "pd"), ("--controllers",)),
         (("sweep", "--robot", "two_link", "--samples", "0"), ("--samples",)),
+        (("sweep", "--robot", "two_link", "--controllers", ""), ("--controllers", "non-empty")),
+        (("robustness-map", "--robot", "two_link", "--controllers", " , "), ("--controllers", "one or more")),
     ],
 )
 def test_analysis_flags_are_refused_by_the_flag_typed(tmp_path, capsys, arguments, fragments) -> None:

@@ -142,7 +142,7 @@ def sweep_definition(args: argparse.Namespace) -> Any:
     ):
         if value is not None:
             overrides[key] = value
-    if args.controllers:
+    if args.controllers is not None:  # given but empty (--controllers ""): refused below, not ignored
         overrides["controllers"] = [name.strip() for name in args.controllers.split(",") if name.strip()]
     factors: dict[str, Any] = {}
     if args.mass:
@@ -444,7 +444,11 @@ def _run_robustness_map(args: argparse.Namespace) -> int:
 
     out = args.out or f"robustness_map_{args.robot.replace('/', '_')}"
     target = _figure_target(args, f"{out}/robustness_map.png")
-    controllers = [name.strip() for name in args.controllers.split(",")] if args.controllers else None
+    controllers = None
+    if args.controllers is not None:
+        controllers = [name.strip() for name in args.controllers.split(",") if name.strip()]
+        if not controllers:
+            raise StudyError("--controllers", f"give one or more of {', '.join(CONTROLLER_NAMES)}, comma-separated")
     try:
         report = _robustness_map(args, out, controllers)
     except (KeyboardInterrupt, Interrupted) as stopped:
