@@ -548,6 +548,7 @@ def test_a_silly_number_of_workers_is_refused_before_any_process_starts(tmp_path
         (("sweep", "--robot", "two_link", "--mass", "1.3:0.7"), ("--mass", "empty range")),
         (("sweep", "--robot", "two_link", "--controllers", "pd"), ("--controllers",)),
         (("sweep", "--robot", "two_link", "--samples", "0"), ("--samples",)),
+        (("sweep", "--robot", "two_link", "--workers", "-3"), ("--workers=-3", "use 0")),
         (("sweep", "--robot", "two_link", "--controllers", ""), ("--controllers", "non-empty")),
         (("robustness-map", "--robot", "two_link", "--controllers", " , "), ("--controllers", "one or more")),
     ],
@@ -555,7 +556,8 @@ def test_a_silly_number_of_workers_is_refused_before_any_process_starts(tmp_path
 def test_analysis_flags_are_refused_by_the_flag_typed(tmp_path, capsys, arguments, fragments) -> None:
     out = ("--out", str(tmp_path / ("s" if arguments[0] != "tune" else "g.json"))) if arguments[0] != "min-rate" else ()
     figure = ("--figure", str(tmp_path / "f.png")) if arguments[0] != "sweep" else ()
-    status, _, err = in_process(capsys, *arguments, *out, *figure, "--workers", "0")
+    workers = () if "--workers" in arguments else ("--workers", "0")
+    status, _, err = in_process(capsys, *arguments, *out, *figure, *workers)
     assert_refused(status, err, *fragments)
     assert os.listdir(tmp_path) == []
 

@@ -36,6 +36,10 @@ def _seed(value: object) -> str:
     return "" if int(value) >= 0 else "a seed is a whole number >= 0 (NumPy's generators take no negative seed)"  # type: ignore[call-overload]
 
 
+def _worker_count(value: object) -> str:
+    return "" if int(value) >= 0 else "use 0 (run in this process) or a number of worker processes"  # type: ignore[call-overload]
+
+
 def _path(value: object) -> str:
     text = str(value)
     if not text.strip():
@@ -55,6 +59,7 @@ RULES: dict[str, Callable[[object], str]] = {
     "calls": _positive_count,
     "batch_size": _positive_count,
     "seed": _seed,
+    "workers": _worker_count,
     "out": _path,
     "resume": _path,
 }
