@@ -253,7 +253,15 @@ def robustness_report(
         length = float(fault.options.get("duration", base.options["duration"]))
         with progress.phase(f"fault {number}/{len(tried)}: {fault.name}", total=length, unit="s simulated") as phase:
             outcomes.append(run_fault(base, fault, phase.fraction).to_dict())
-    return {"robot": robot.name, "baseline": base.name, "bound_deg": ERROR_BOUND_DEG, "faults": outcomes}
+    units = ["mm" if kind == "prismatic" else "deg" for kind in robot.joint_kinds]  # as Metrics.error_units
+    return {
+        "robot": robot.name,
+        "baseline": base.name,
+        "bound_deg": ERROR_BOUND_DEG,
+        "joint_names": list(robot.joint_names),
+        "error_units": units,
+        "faults": outcomes,
+    }
 
 
 def format_report(report: dict[str, Any], markdown: bool = False) -> str:
@@ -284,6 +292,7 @@ def format_report(report: dict[str, Any], markdown: bool = False) -> str:
     lines = [
         f"Robot: {report['robot']}. Baseline: {report['baseline']}.",
         f"held = the run did not diverge and max |Δq| stayed below {report['bound_deg']:g}° on every joint.",
+        *_slide_note(report),
         "",
         "  ".join(f"{text:<{width}s}" for text, width in zip(header, widths, strict=True)),
         "  ".join("-" * width for width in widths),
@@ -295,6 +304,16 @@ def format_report(report: dict[str, Any], markdown: bool = False) -> str:
     lines += ["", "The faults:"]
     lines += [f"  {row['fault']}: {row['description']}" for row in report["faults"]]
     return "\n".join(lines)
+
+
+def _slide_note(report: dict[str, Any]) -> list[str]:
+    """A line naming the prismatic joints, whose errors are in mm and torques in N (the columns say deg, N·m)."""
+    slides = [
+        name
+        for name, unit in zip(report.get("joint_names", []), report.get("error_units", []), strict=False)
+        if unit == "mm"
+    ]
+    return [f"Prismatic joints ({', '.join(slides)}): their Δq in mm, τ in N."] if slides else []
 
 
 def _format_markdown(report: dict[str, Any]) -> str:
