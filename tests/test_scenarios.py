@@ -234,3 +234,16 @@ def test_an_example_loaded_from_its_urdf_path_gets_its_preset(tmp_path):
     assert scenario(arm).name == "panda preset"
     derived = scenario(arm, derived=True, duration=1.0)
     assert "locked joints" in derived.describe() and "panda_hand_tcp" in derived.describe()
+
+
+def test_the_top_level_names_are_the_scenario_module_s() -> None:
+    """``nasmc.scenario(robot)`` is the derived or preset scenario of :mod:`nasmc.studies.scenarios`, loaded on use."""
+    import subprocess
+    import sys
+
+    from nasmc.studies import scenarios
+
+    assert nasmc.scenario is scenarios.scenario and nasmc.Scenario is scenarios.Scenario
+    assert {"scenario", "Scenario"} <= set(nasmc.__all__) and "scenario" in dir(nasmc)
+    code = "import sys, nasmc; assert 'nasmc.studies.scenarios' not in sys.modules; nasmc.scenario"
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True).returncode == 0  # lazy

@@ -66,15 +66,20 @@ def __getattr__(name: str) -> object:
         return _importlib.import_module(f"{__name__}.{name}")
     if name in _STUDY_NAMES:  # studies at scale load pandas and Dask only when used
         return getattr(_importlib.import_module(f"{__name__}.studies.study"), name)
+    if name in _SCENARIO_NAMES:
+        return getattr(_importlib.import_module(f"{__name__}.studies.scenarios"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 #: Names of :mod:`nasmc.studies.study` offered here: ``nasmc.study(...)`` and ``nasmc.Study``.
 _STUDY_NAMES = ("Study", "study", "load_study")
+#: Names of :mod:`nasmc.studies.scenarios` offered here: ``nasmc.scenario(robot)`` (a robot's
+#: derived or preset scenario) and ``nasmc.Scenario``.
+_SCENARIO_NAMES = ("Scenario", "scenario")
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_MOVED_MODULES) | set(_STUDY_NAMES))
+    return sorted(set(globals()) | set(_MOVED_MODULES) | set(_STUDY_NAMES) | set(_SCENARIO_NAMES))
 
 
 __all__ = [
@@ -113,6 +118,7 @@ __all__ = [
     "Result",
     "ResultFileError",
     "Robot",
+    "Scenario",
     "Sensor",
     "SimulationError",
     "Sinusoid",
@@ -135,6 +141,7 @@ __all__ = [
     "mass_matrix_derivative",
     "point_mass_parameters",
     "scaled_inertia",
+    "scenario",
     "simulate",
     "study",
     "torque_oscillation",
