@@ -643,3 +643,17 @@ def test_plant_changes_at_the_same_time_agree_on_both_paths():
         slow = run([(0.01, heavy), (0.01, light)])
     np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.q, run([(0.01, light)]).q, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("spoil", "message"),
+    [
+        (lambda model: model.parents.__setitem__(2, 7), "joint joint2 of the model cannot be added"),
+        (lambda model: setattr(model, "armature", np.zeros(5)), "armature does not have one finite value"),
+    ],
+)
+def test_a_robot_whose_model_was_spoiled_in_place_is_a_model_error(spoil, message):
+    robot = nasmc.Robot.example("two_link")  # a robot of its own: the core reads its model at first use
+    spoil(robot.model)
+    with pytest.raises(nasmc.ModelError, match=f"compiled core cannot use this robot.s model: .*{message}"):
+        robot.mass_matrix(np.zeros(2))

@@ -40,7 +40,7 @@ def prototype_arm(robot: Any) -> Any:
     if arm is None:
         try:
             arm = core().Arm(robot.model)
-        except ValueError as error:  # a model changed in place into one the core cannot use
+        except (TypeError, ValueError) as error:  # a model changed in place into one the core cannot use
             raise ModelError(
                 f"the compiled core cannot use this robot's model: {_problem(error)}; build the robot from its URDF "
                 "(or with Robot.with_parameters) instead of changing robot.model in place"
