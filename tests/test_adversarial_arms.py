@@ -453,10 +453,26 @@ def test_a_zero_effort_or_velocity_limit_means_none_given(tmp_path: Path, limit:
     limits = [LIMIT, f'lower="-2" upper="2" {limit}', LIMIT]
     robot = nasmc.load_arm(arm_urdf(tmp_path / "zero.urdf", limits=limits))
     chosen, comparison = run_every_controller(robot)
-    if limit.startswith('effort="0"'):
-        assert not np.isfinite(robot.limits.effort[1]) and chosen.torque_limit is None
-        assert "torque limit     none" in chosen.describe()
+    if limit.startswith('effort="0"'):  # the other joints keep their limits; this one is not saturated
+        assert not np.isfinite(robot.limits.effort[1]) and chosen.torque_limit == "urdf"
+        assert "torque limit     URDF effort limits (none given for j1: not saturated)" in chosen.describe()
     assert all(np.max(row.saturation_fraction) == 0.0 for row in comparison.rows)
+
+
+def test_a_joint_without_an_effort_limit_leaves_the_others_saturated(tmp_path: Path):
+    """One joint without <limit effort> no longer drops the torque limit of every joint (it did)."""
+    from nasmc.studies.compare import run_controller
+
+    limits = ['lower="-2" upper="2" effort="0.005" velocity="3"', 'lower="-2" upper="2" effort="0" velocity="3"', LIMIT]
+    robot = nasmc.load_arm(arm_urdf(tmp_path / "free.urdf", limits=limits))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # 5 mN·m on the base joint: the design warns
+        chosen = nasmc.scenario(robot, duration=0.5)
+        result = run_controller(chosen, "pd_gravity")
+    limit = np.asarray(result.meta["saturation"]["limit"])
+    assert limit[0] == 0.005 and not np.isfinite(limit[1]) and limit[2] == robot.limits.effort[2]
+    assert np.abs(result.tau[:, 0]).max() <= 0.005 and result.meta["saturation"]["active_fraction"][0] > 0
+    assert result.meta["saturation"]["active_fraction"][1] == 0.0
 
 
 def test_a_long_chain_whose_limits_cannot_hold_it_is_told_so(tmp_path: Path):

@@ -85,16 +85,19 @@ def measurement(
 
 
 def torque_limit_vector(robot: Robot, limit: npt.ArrayLike | str | None) -> NDArray[np.float64] | None:
-    """The saturation limit per joint [N·m] (``"urdf"``: the effort limits), or None."""
+    """The saturation limit per joint [N·m] (``"urdf"``: the effort limits), or None.
+
+    With ``"urdf"`` a joint whose URDF gives no effort limit (none, or 0, which URDF writers put
+    for "not given") is not saturated (``inf``); the others are.
+    """
     if limit is None:
         return None
     if isinstance(limit, str):
         if limit != "urdf":
             raise ParameterError("torque_limit", limit, 'pass "urdf", one limit per joint [N·m], or None')
         values = robot.limits.effort
-        if not np.all(np.isfinite(values)):
-            missing = [name for name, v in zip(robot.joint_names, values, strict=True) if not np.isfinite(v)]
-            raise ParameterError("torque_limit", limit, f"the URDF gives no effort limit for {', '.join(missing)}")
+        if not np.any(np.isfinite(values)):
+            raise ParameterError("torque_limit", limit, "the URDF gives no effort limit for any joint; pass None")
         return values
     values = per_joint("torque_limit", limit, robot.ndof)
     if not np.all(values > 0):
@@ -106,7 +109,6 @@ def plant_change_steps(
     robot: Robot, changes: Sequence[tuple[float, Robot]], control_rate: float
 ) -> list[tuple[int, Robot]]:
     """The plant changes as (control step, robot), sorted by time."""
-    """The saturation limit per joint [N·m], or None."""
     steps = []
     for when, other in changes:
         if not isinstance(other, Robot) or other.joint_names != robot.joint_names:

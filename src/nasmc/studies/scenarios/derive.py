@@ -147,7 +147,7 @@ def derive_scenario(
         disturbance=GaussianVibration(vibration**2, loads.VIBRATION_SAMPLE_TIME, seed=seed),
         payload=Payload(payload.mass, payload.offset, 0.3 * duration, 0.7 * duration, payload.joint),
         mass_factor=float(mass_factor),
-        torque_limit="urdf" if bool(np.all(np.isfinite(model.limits.effort))) else None,
+        torque_limit="urdf" if bool(np.any(np.isfinite(model.limits.effort))) else None,
         bandwidth_hz=float(design.omega.min() / (2 * np.pi)),
         notes=notes,
         design=design,

@@ -142,7 +142,7 @@ class Scenario:
             f"  control          {self.control_rate:g} Hz for {self.duration:g} s"
             + (f", slowest designed bandwidth {self.bandwidth_hz:.3g} Hz" if self.bandwidth_hz else ""),
             f"  plant            model inertias × {self.mass_factor:g}, {_describe_payload(self.payload)}",
-            f"  torque limit     {'URDF effort limits' if self.torque_limit == 'urdf' else 'none'}",
+            f"  torque limit     {_describe_torque_limit(self)}",
             f"  reference        {_describe_reference(self.reference)}",
             f"  disturbance      {_describe_disturbance(self.disturbance)}",
             *_describe_units(self.model),
@@ -211,6 +211,14 @@ def _describe_units(robot: Robot) -> list[str]:
     if not slides:
         return []
     return [f"  units            rad, rad/s and N·m per joint; m, m/s and N for the prismatic {', '.join(slides)}"]
+
+
+def _describe_torque_limit(scenario: Scenario) -> str:
+    if scenario.torque_limit != "urdf":
+        return "none"
+    effort = scenario.model.limits.effort
+    free = [name for name, value in zip(scenario.model.joint_names, effort, strict=True) if not np.isfinite(value)]
+    return "URDF effort limits" + (f" (none given for {', '.join(free)}: not saturated)" if free else "")
 
 
 def _describe_payload(payload: Payload | None) -> str:
