@@ -37,15 +37,23 @@ def cmake() -> str:
     return found
 
 
-def test_the_cpp_example_prints_the_python_runs_torques(tmp_path):
-    build = tmp_path / "build"
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """examples/cpp built as a user's own project would build it: copied out of the source tree into a
+    clean folder, pointed at nasmc's sources by NASMC_SOURCE_DIR, with -Wall -Wextra -Wpedantic."""
+    project = tmp_path_factory.mktemp("user_project")
+    for name in ("CMakeLists.txt", "paper_run.cpp"):
+        shutil.copy(ROOT / "examples" / "cpp" / name, project / name)
+    build = project / "build"
     configure = [
         cmake(),
         "-S",
-        str(ROOT / "examples" / "cpp"),
+        str(project),
         "-B",
         str(build),
         f"-DCMAKE_PREFIX_PATH={cmeel_prefix()}",
+        f"-DNASMC_SOURCE_DIR={ROOT}",
+        "-DCMAKE_CXX_FLAGS=-Wall -Wextra -Wpedantic",
     ]
     if shutil.which("ninja"):
         configure += ["-G", "Ninja"]
@@ -54,9 +62,14 @@ def test_the_cpp_example_prints_the_python_runs_torques(tmp_path):
         [cmake(), "--build", str(build), "--parallel", "2"], capture_output=True, text=True, check=False
     )
     assert built.returncode == 0, built.stdout[-4000:] + built.stderr[-4000:]
-    program = build / "paper_run"
+    warnings = [line for line in (built.stdout + built.stderr).splitlines() if "warning:" in line]
+    assert not warnings, "\n".join(warnings[:20])  # the core and the example compile without a warning
+    return build / "paper_run"
+
+
+def test_the_cpp_example_prints_the_python_runs_torques(paper_run):
     ran = subprocess.run(
-        [str(program), str(ROOT / "robots" / "two_link.urdf"), "1.0"], capture_output=True, text=True, check=True
+        [str(paper_run), str(ROOT / "robots" / "two_link.urdf"), "1.0"], capture_output=True, text=True, check=True
     )
     printed = np.loadtxt(ran.stdout.splitlines())
     python = paper.run(duration=1.0, vibration=False)
@@ -64,3 +77,23 @@ def test_the_cpp_example_prints_the_python_runs_torques(tmp_path):
     np.testing.assert_array_equal(printed[:, 0], python.t)
     np.testing.assert_allclose(printed[:, 1:], python.tau, rtol=0, atol=1e-12)
     assert np.abs(python.tau).max() > 1.0  # a real run, not zeros
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["missing.urdf"], "missing.urdf"),
+        (["README.md"], "paper_run: "),
+        (["robots/two_link.urdf", "-1"], "DURATION_S must be a number of seconds in [1e-4, 1000], got '-1'"),
+        (["robots/two_link.urdf", "nan"], "DURATION_S must be"),
+        (["robots/two_link.urdf", "1e300"], "DURATION_S must be"),
+        (["robots/two_link.urdf", "ten"], "DURATION_S must be"),
+        (["robots/two_link.urdf", "1e-6"], "got '1e-6'"),  # no control step: it read past empty arrays
+        (["tests/data/prismatic_arm.urdf"], "K1 has 2 values; it needs"),
+    ],
+    ids=["missing", "not a URDF", "negative", "nan", "huge", "text", "no step", "wrong arm"],
+)
+def test_bad_input_to_the_cpp_example_is_an_exception_not_an_abort(paper_run, arguments, message):
+    ran = subprocess.run([str(paper_run), *arguments], capture_output=True, text=True, cwd=ROOT, check=False)
+    assert ran.returncode == 2, (ran.returncode, ran.stderr[-2000:])  # not SIGABRT (-6) from an uncaught exception
+    assert message in ran.stderr and ran.stdout == ""

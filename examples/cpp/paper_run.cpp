@@ -8,7 +8,7 @@
 //
 // prints one line per control step: t, τ1, τ2 [N·m] (17 significant digits), the same numbers as
 // nasmc.paper.run(duration=DURATION_S, vibration=False) in Python. Bad input (a URDF that does not
-// load or is not a two-joint arm, a duration that is not a number in (0, 1000] s) is one line on
+// load or is not a two-joint arm, a duration that is not a number in [1e-4, 1000] s) is one line on
 // stderr and exit status 2: the core and Pinocchio report it as exceptions, caught here.
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
@@ -52,12 +52,13 @@ void payload(double t, double* tau) {
   if (t >= 8.0 && t < 10.0) tau[0] = 0.15, tau[1] = 0.25;
 }
 
-// The duration argument [s]: a number in (0, 1000].
+// The duration argument [s]: a number in [1 / kRate, 1000] (at least one control step).
 double duration_argument(const char* text) {
   char* end = nullptr;
   const double duration = std::strtod(text, &end);
-  if (end == text || *end != '\0' || !(duration > 0.0 && duration <= 1000.0))
-    throw std::invalid_argument(std::string("DURATION_S must be a number of seconds in (0, 1000], got '") + text + "'");
+  if (end == text || *end != '\0' || !(duration >= 1.0 / kRate && duration <= 1000.0))
+    throw std::invalid_argument(std::string("DURATION_S must be a number of seconds in [1e-4, 1000], got '") + text +
+                                "'");
   return duration;
 }
 
