@@ -89,6 +89,11 @@ def test_an_arm_is_made_from_a_pinocchio_model_only(core, model):
         core.Arm(model)
 
 
+def test_a_model_without_a_joint_is_refused(core):
+    with pytest.raises(ValueError, match="the model has no joint: an arm needs at least one degree of freedom"):
+        core.Arm(pin.Model())
+
+
 def test_an_override_of_save_to_string_is_not_used(core):
     class Spoiled(pin.Model):
         def saveToString(self):  # noqa: N802 - Pinocchio's name
