@@ -236,22 +236,22 @@ def _remote_runner(address: str, workers: int | None) -> Iterator[Runner]:
         client = Client(address, timeout=CONNECT_TIMEOUT)
     except Exception as error:  # anything the connection raises: nothing has run
         raise ClusterError(address, f"cannot be reached ({type(error).__name__}: {error}); nothing ran") from None
-    try:
+    quiet = contextlib.ExitStack()
+    with quiet, client:  # the current client while the study runs (its futures resolve through it)
         try:
-            client.wait_for_workers(max(1, workers or 1), timeout=WORKER_TIMEOUT)
-        except TimeoutError:
-            raise ClusterError(address, f"no workers joined within {WORKER_TIMEOUT:g} s; nothing ran") from None
-        threads = sum(client.nthreads().values())
-        runner = Runner(client, address, threads)
-        runner.check_workers()
-        yield runner
-    except BaseException:
-        # A scheduler lost mid-study: the client's reconnect attempts end in tracebacks Dask logs
-        # while it closes; the study's own error says what happened.
-        with _dask_logs_quiet():
-            client.close()
-        raise
-    client.close()
+            try:
+                client.wait_for_workers(max(1, workers or 1), timeout=WORKER_TIMEOUT)
+            except TimeoutError:
+                raise ClusterError(address, f"no workers joined within {WORKER_TIMEOUT:g} s; nothing ran") from None
+            threads = sum(client.nthreads().values())
+            runner = Runner(client, address, threads)
+            runner.check_workers()
+            yield runner
+        except BaseException:
+            # A scheduler lost mid-study: the client's reconnect attempts end in tracebacks Dask
+            # logs while it closes (the with's exit); the study's own error says what happened.
+            quiet.enter_context(_dask_logs_quiet())
+            raise
 
 
 @contextlib.contextmanager
