@@ -260,7 +260,8 @@ def _figure_target(args: argparse.Namespace, default: str) -> Any:
     from ..common.output import check_file_target
 
     own = args.figure is None and getattr(args, "resume", False) is True  # the study's own figure, redrawn
-    return check_file_target(Path(args.figure or default), args.force or own, argument="--figure")
+    fix = "choose another --figure, or pass --force"
+    return check_file_target(Path(args.figure or default), args.force or own, argument="--figure", fix=fix)
 
 
 def _save(figure: Any, target: Any) -> str:
