@@ -45,6 +45,9 @@ add_subdirectory(cpp)
 
 nanobind_add_module(_core NB_STATIC cpp/src/bindings.cpp)
 target_link_libraries(_core PRIVATE nasmc_serialization nasmc_core)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(_core PRIVATE -Wall -Wextra -Wpedantic)
+endif()
 # At run time libpinocchio_default.so is found in the `pin` wheel's prefix beside nasmc in
 # site-packages ($ORIGIN is site-packages/nasmc/compiled); nasmc also imports pinocchio first.
 set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../../cmeel.prefix/lib")

@@ -25,3 +25,10 @@ target_link_libraries(nasmc_core PUBLIC pinocchio::pinocchio_default)
 add_library(nasmc_serialization STATIC src/serialization.cpp)
 set_target_properties(nasmc_serialization PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(nasmc_serialization PUBLIC nasmc_core)
+
+# The core compiles without a warning under -Wall -Wextra -Wpedantic (tests/test_cpp_example.py
+# checks it); Pinocchio's, Eigen's and Boost's headers come in as system headers.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(nasmc_core PRIVATE -Wall -Wextra -Wpedantic)
+  target_compile_options(nasmc_serialization PRIVATE -Wall -Wextra -Wpedantic)
+endif()
