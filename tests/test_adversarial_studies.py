@@ -273,6 +273,22 @@ def test_a_whole_number_grid_with_more_points_than_numbers_is_refused() -> None:
     assert raised.value.key == "factors.delay_steps.count"
 
 
+@pytest.mark.parametrize(
+    ("change", "key", "fragment"),
+    [
+        ({"duration": 1e12}, "duration", "GB per run"),
+        ({"duration": 1e-5}, "duration", "shorter than one control period"),
+        ({"factors": {"control_rate": [2000.0, 1e12]}}, "factors.control_rate", "GB per run"),
+        ({"factors": {"control_rate": {"low": 1.0, "high": 2000.0}}}, "factors.control_rate", "control period"),
+    ],
+)
+def test_runs_that_no_row_could_hold_are_refused_before_the_study(change, key, fragment) -> None:
+    """Every row would fail the same way (the simulator's step and memory checks): refuse the study instead."""
+    with pytest.raises(StudyError, match=fragment) as raised:
+        study({**TINY, **change}, workers=0, progress=None)
+    assert raised.value.key == key
+
+
 def test_a_factor_for_a_body_the_arm_has_not_is_refused_naming_the_bodies() -> None:
     with pytest.raises(StudyError, match="the bodies are joint1, joint2") as raised:
         study({**TINY, "factors": {"mass_scale": {"wrist": [1.1]}}}, workers=0, progress=None)

@@ -93,6 +93,7 @@ def check_study(study: Study) -> Scenario:
             raise StudyError(f"factors.{factor.name}", f"none of {', '.join(study.controllers)} has a gain {member}")
         if factor.name in ("vibration_seed", "vibration_level") and not _vibrations(base.disturbance):
             raise StudyError(f"factors.{factor.name}", "the base scenario has no vibration; use scenario = uncertain")
+    _check_steps(base, study)
     for name in study.controllers:
         gains = _gains(base, study, name)
         try:
@@ -102,6 +103,35 @@ def check_study(study: Study) -> Scenario:
         except TypeError as error:
             raise StudyError(f"gains.{name}", f"{error}; see the controller's keyword arguments") from None
     return base
+
+
+def _check_steps(base: Scenario, study: Study) -> None:
+    """Refuse runs with no control step, or whose logs alone exceed the simulator's memory limit.
+
+    The estimate is a lower bound of the simulator's own (8 logs of the joints per step, no RK4
+    substeps, no estimate), so a run refused here would be refused by every row of the study.
+    """
+    from ..simulation.simulator import MAX_RESULT_GB
+
+    rates = [base.control_rate]
+    for factor in study.factors:
+        if factor.name == "control_rate":
+            ends = [factor.low, factor.high] if factor.levels is None else factor.levels
+            rates += [float(v) for v in ends]
+
+    def key(rate: float) -> str:
+        return "factors.control_rate" if rate != base.control_rate else "duration"
+
+    if round(base.duration * min(rates)) < 1:
+        message = f"{base.duration:g} s is shorter than one control period at {min(rates):g} Hz"
+        raise StudyError(key(min(rates)), message)
+    gigabytes = base.duration * max(rates) * 8 * base.model.ndof * 8 / 1e9
+    if gigabytes > MAX_RESULT_GB:
+        raise StudyError(
+            key(max(rates)),
+            f"{base.duration:g} s at {max(rates):g} Hz needs over {gigabytes:.3g} GB per run (the limit is "
+            f"{MAX_RESULT_GB:g} GB); shorten the duration or lower the control rate",
+        )
 
 
 def run_scenario(base: Scenario, study: Study, run: RunSpec) -> tuple[Scenario, dict[str, Any], Sensor | None]:
