@@ -280,6 +280,8 @@ def test_a_whole_number_grid_with_more_points_than_numbers_is_refused() -> None:
         ({"duration": 1e-5}, "duration", "shorter than one control period"),
         ({"factors": {"control_rate": [2000.0, 1e12]}}, "factors.control_rate", "GB per run"),
         ({"factors": {"control_rate": {"low": 1.0, "high": 2000.0}}}, "factors.control_rate", "control period"),
+        ({"factors": {"delay_steps": [0, 10**18]}}, "factors.delay_steps", "never see a measurement"),
+        ({"factors": {"delay_steps": {"low": 0, "high": 400}}}, "factors.delay_steps", "never see a measurement"),
     ],
 )
 def test_runs_that_no_row_could_hold_are_refused_before_the_study(change, key, fragment) -> None:

@@ -125,6 +125,15 @@ def _check_steps(base: Scenario, study: Study) -> None:
     if round(base.duration * min(rates)) < 1:
         message = f"{base.duration:g} s is shorter than one control period at {min(rates):g} Hz"
         raise StudyError(key(min(rates)), message)
+    steps = round(base.duration * min(rates))
+    for factor in study.factors:
+        delays = [factor.high] if factor.levels is None else factor.levels
+        if factor.name == "delay_steps" and max(int(v) for v in delays) >= steps:
+            raise StudyError(
+                "factors.delay_steps",
+                f"a delay of {max(int(v) for v in delays)} periods is the whole run ({steps} steps at "
+                f"{min(rates):g} Hz): the controller would never see a measurement; use fewer",
+            )
     gigabytes = base.duration * max(rates) * 8 * base.model.ndof * 8 / 1e9
     if gigabytes > MAX_RESULT_GB:
         raise StudyError(
