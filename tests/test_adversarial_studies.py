@@ -626,7 +626,7 @@ def test_sigterm_on_a_local_cluster_stops_its_workers_and_the_study_resumes(tmp_
     """The file's one LocalCluster: SIGTERM mid-study ends nasmc and its worker processes; resume completes it."""
     import psutil
 
-    definition = {**TINY, "duration": 0.3, "control_rate": 10000.0, "samples": 60}
+    definition = {**TINY, "duration": 0.5, "control_rate": 10000.0, "samples": 80}  # seconds left to interrupt
     (tmp_path / "study.json").write_text(json.dumps(definition))
     folder = tmp_path / "s"
     arguments = ("sweep", str(tmp_path / "study.json"), "--workers", "2", "--out", str(folder))
@@ -647,10 +647,10 @@ def test_sigterm_on_a_local_cluster_stops_its_workers_and_the_study_resumes(tmp_
     _, alive = psutil.wait_procs(children, timeout=10)
     assert not alive, [child.cmdline() for child in alive]
     parts = list((folder / "parts").glob("*.parquet"))
-    assert 3 <= len(parts) < 60
+    assert 3 <= len(parts) < 80
     resumed = study(definition, folder, workers=0, progress=None, resume=True)
-    assert resumed.runs_done == 60 - sum(len(pd.read_parquet(part)) for part in parts)
-    assert list(resumed.table["run"]) == list(range(60)) and set(resumed.table["status"]) == {"ok"}
+    assert resumed.runs_done == 80 - sum(len(pd.read_parquet(part)) for part in parts)
+    assert list(resumed.table["run"]) == list(range(80)) and set(resumed.table["status"]) == {"ok"}
 
 
 @pytest.mark.parametrize(
