@@ -323,3 +323,50 @@ def test_automatic_batches_cover_every_run_once_and_shrink_to_single_runs(runs: 
     assert sizes == sorted(sizes, reverse=True)  # big batches first, small ones at the end
     assert sizes[-1] == 1  # the last is one run: no worker waits long for another's big batch
     assert all(len(batch) == 5 for batch in _batches(list(range(20)), 5, workers))  # a size given is kept
+
+
+def _two_arms(path: Path) -> Path:
+    """Two 2-link arms on one base (links l0, l1 and r0, r1): a tree whose tool is ambiguous."""
+    inertia = 'ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"'
+    inertial = f'<inertial><mass value="1"/><origin xyz="0 0 0.1"/><inertia {inertia}/></inertial>'
+    limit = '<limit lower="-2" upper="2" effort="50" velocity="3"/>'
+    parts = []
+    for side in "lr":
+        for i in range(2):
+            parent = "base" if i == 0 else f"{side}{i - 1}"
+            parts.append(f'<link name="{side}{i}">{inertial}</link>')
+            parts.append(
+                f'<joint name="{side}_j{i}" type="revolute"><parent link="{parent}"/><child link="{side}{i}"/>'
+                f'<origin xyz="0 0 {0.2 * i}"/><axis xyz="0 1 0"/>{limit}</joint>'
+            )
+    path.write_text(f'<robot name="two"><link name="base"/>{"".join(parts)}</robot>', encoding="utf-8")
+    return path
+
+
+def test_a_study_of_one_arm_of_two_names_its_tip_and_locks(tmp_path, capsys) -> None:
+    """A two-armed URDF is swept by naming the tool (tip, --tip) and locking joints (locked_joints, --lock)."""
+    from nasmc import AmbiguousTipError
+    from nasmc.cli import main
+
+    urdf = _two_arms(tmp_path / "two.urdf")
+    definition = {"robot": str(urdf), "duration": 0.1, "control_rate": 1000.0, "sampling": "lhs", "samples": 2}
+    with pytest.raises(AmbiguousTipError, match="--tip"):
+        study(definition, workers=0, progress=None)
+    left = {**definition, "tip": "l1", "locked_joints": {"l_j0": 0.3}}
+    chosen = parse_study(left)
+    assert chosen.tip == "l1" and chosen.locked_joints == (("l_j0", 0.3),)
+    assert base_scenario(chosen).model.joint_names == ["l_j1"]  # l_j0 locked, the right arm a side branch
+    assert parse_study(chosen.to_dict()) == chosen and chosen.digest() != parse_study({**left, "tip": "r1"}).digest()
+    assert "tip" not in parse_study(definition).to_dict()  # studies without them keep their digests
+    table = study(left, workers=0, progress=None).table
+    assert list(table["status"]) == ["ok", "ok"] and "err_max_deg.l_j1" in table
+    for bad, key in (({"tip": 5}, "tip"), ({"locked_joints": {"l_j0": "up"}}, "locked_joints.l_j0")):
+        with pytest.raises(StudyError, match=key):
+            parse_study({**definition, **bad})
+    argv = ["sweep", "--robot", str(urdf), "--duration", "0.1", "--rate", "1000", "--samples", "2", "--workers", "0"]
+    assert main([*argv, "--tip", "r1", "--lock", "r_j0=0.2", "--out", str(tmp_path / "right"), "--json"]) == 0
+    stored = json.loads((tmp_path / "right" / "study.json").read_text())["definition"]
+    assert stored["tip"] == "r1" and stored["locked_joints"] == {"r_j0": 0.2}
+    capsys.readouterr()
+    assert main([*argv, "--tip", "r1", "--lock", "r_j0=up", "--out", str(tmp_path / "bad")]) == 2
+    assert "--lock" in capsys.readouterr().err and not (tmp_path / "bad").exists()

@@ -9,7 +9,7 @@ from typing import Any
 
 from ..common.output import OutputBusyError
 from ..errors import ClusterError, Interrupted, OutputError, ParameterError, StudyError
-from .common import CONTROLLER_NAMES, add_command, json_report
+from .common import CONTROLLER_NAMES, add_command, json_report, parse_locks
 
 #: Per command, the study keys and function parameters its flags set, so that an error about one
 #: names the flag the user typed (``--plants``) rather than the key it became (``samples``).
@@ -27,6 +27,9 @@ STUDY_FLAGS: dict[str, dict[str, str]] = {
         "samples": "--samples",
         "seed": "--seed",
         "batch_size": "--batch-size",
+        "tip": "--tip",
+        "locked_joints": "--lock",
+        "unlock_all": "--unlock-all",
     },
     "monte-carlo": {"samples": "--samples", "factors.mass_scale": "--mass-spread", "mass_spread": "--mass-spread"},
     "min-rate": {
@@ -109,6 +112,11 @@ def _span(text: str, flag: str) -> dict[str, float]:
 def _add_sweep(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("study", nargs="?", default=None, help="a study file (.toml or .json); or use the flags below")
     parser.add_argument("--robot", default=None, help="an example name or a URDF path (without a study file)")
+    parser.add_argument("--tip", default=None, metavar="FRAME", help="the tool frame (a link), e.g. one arm of two")
+    parser.add_argument(
+        "--lock", action="append", default=[], metavar="JOINT[=VALUE]", help="lock a joint [rad or m]; repeatable"
+    )
+    parser.add_argument("--unlock-all", action="store_true", help="control every joint of the URDF")
     parser.add_argument("--scenario", default=None, help="uncertain (default), nominal or paper")
     parser.add_argument("--duration", type=float, default=None, help="simulated time of each run [s]")
     parser.add_argument("--rate", type=float, default=None, help="base control rate [Hz]")
@@ -142,6 +150,12 @@ def sweep_definition(args: argparse.Namespace) -> Any:
     ):
         if value is not None:
             overrides[key] = value
+    if args.tip is not None:
+        overrides["tip"] = args.tip
+    if args.lock:
+        overrides["locked_joints"] = parse_locks(args.lock)
+    if args.unlock_all:
+        overrides["unlock_all"] = True
     if args.controllers is not None:  # given but empty (--controllers ""): refused below, not ignored
         overrides["controllers"] = [name.strip() for name in args.controllers.split(",") if name.strip()]
     factors: dict[str, Any] = {}

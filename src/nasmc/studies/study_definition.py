@@ -74,6 +74,9 @@ SCALABLE_GAINS = ("Kp", "Kd", "K1", "K2", "sigma", "Lambda", "boundary", "leakag
 KEYS = (
     "name",
     "robot",
+    "tip",
+    "locked_joints",
+    "unlock_all",
     "scenario",
     "derived",
     "duration",
@@ -212,6 +215,10 @@ class Study:
         batch_size: Runs per Dask task (None: chosen from the number of workers); not part of
             the definition's hash.
         robot_digest: SHA-256 of the URDF file when ``robot`` is a path (part of the hash).
+        tip: The tool frame of a URDF with several arms (``--tip``), or None.
+        locked_joints: Joints to lock, as (name, position [rad or m] or None for a safe one)
+            pairs (``--lock``).
+        unlock_all: Lock only ``locked_joints`` (``--unlock-all``).
     """
 
     robot: str
@@ -228,6 +235,9 @@ class Study:
     name: str = ""
     batch_size: int | None = None
     robot_digest: str | None = None
+    tip: str | None = None
+    locked_joints: tuple[tuple[str, float | None], ...] = ()
+    unlock_all: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """The definition as JSON-ready data (what :func:`parse_study` reads back)."""
@@ -247,7 +257,19 @@ class Study:
         }
         if self.batch_size is not None:
             data["batch_size"] = self.batch_size
+        data.update(self._robot_options())
         return data
+
+    def _robot_options(self) -> dict[str, Any]:
+        """The arm's tip and locks, only where given (so that other studies keep their digests)."""
+        options: dict[str, Any] = {}
+        if self.tip is not None:
+            options["tip"] = self.tip
+        if self.locked_joints:
+            options["locked_joints"] = dict(self.locked_joints)
+        if self.unlock_all:
+            options["unlock_all"] = True
+        return options
 
     def digest(self) -> str:
         """SHA-256 of what determines the table (everything but the name and batch size)."""
@@ -404,8 +426,29 @@ def parse_study(data: Mapping[str, Any] | Study) -> Study:
             name=_name(data.get("name", "")),
             batch_size=_integer("batch_size", data.get("batch_size"), minimum=1),
             robot_digest=_file_digest(robot),
+            **_arm_options(data),
         )
     )
+
+
+def _arm_options(data: Mapping[str, Any]) -> dict[str, Any]:
+    """``tip``, ``locked_joints`` (names, or a table of name = position [rad or m]) and ``unlock_all``."""
+    tip = data.get("tip")
+    if tip is not None and (not isinstance(tip, str) or not tip):
+        raise StudyError("tip", 'must be a link name (the tool frame), e.g. tip = "left_gripper"')
+    locks = data.get("locked_joints", {})
+    if isinstance(locks, list | tuple):
+        locks = dict.fromkeys(locks)
+    if not isinstance(locks, Mapping) or not all(isinstance(name, str) and name for name in locks):
+        raise StudyError("locked_joints", "give joint names (a list) or a table of name = position [rad or m]")
+    pairs = []
+    for name, value in locks.items():
+        number = isinstance(value, int | float) and not isinstance(value, bool)
+        if value is not None and not (number and math.isfinite(value)):
+            raise StudyError(f"locked_joints.{name}", f"{value!r}: a position is a finite number [rad or m]")
+        pairs.append((name, None if value is None else float(value)))
+    unlock_all = _boolean("unlock_all", data.get("unlock_all", False))
+    return {"tip": tip, "locked_joints": tuple(pairs), "unlock_all": unlock_all}
 
 
 def _robot_and_kind(data: Mapping[str, Any]) -> tuple[str, str]:

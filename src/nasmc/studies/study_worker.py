@@ -42,7 +42,7 @@ TIMING_COLUMNS = ("wall_s", "us_per_call")
 
 def base_key(study: Study) -> str:
     """The cache key of a study's base scenario."""
-    keys = ("robot", "scenario", "derived", "duration", "control_rate")
+    keys = ("robot", "tip", "locked_joints", "unlock_all", "scenario", "derived", "duration", "control_rate")
     return json.dumps([getattr(study, key) for key in keys] + [study.robot_digest])
 
 
@@ -57,7 +57,8 @@ def base_scenario(study: Study) -> Scenario:
         from ..model.catalog import resolve_robot
         from .scenarios import paper_scenario, scenario
 
-        robot = resolve_robot(study.robot)
+        locks = dict(study.locked_joints)
+        robot = resolve_robot(study.robot, locked_joints=locks, unlock_all=study.unlock_all, tip=study.tip)
         options = {"duration": study.duration, "control_rate": study.control_rate}
         if study.scenario == "paper":
             base = paper_scenario(robot, **options)
