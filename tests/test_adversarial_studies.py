@@ -598,7 +598,7 @@ def test_a_tune_whose_every_trial_diverges_prints_strict_json(tmp_path, capsys) 
     arguments = ("tune", "--robot", "two_link", "--trials", "2", "--plants", "1", "--held-out", "1")
     options = ("--duration", "0.3", "--rate", "150", "--workers", "0", "--out", str(tmp_path / "g.json"), "--json")
     status, out, err = in_process(capsys, *arguments, *options)
-    assert status == 0, err
+    assert status == 1 and "no trial was feasible" in err  # the report is printed; the status says no gains
 
     def refuse(constant: str) -> None:
         raise AssertionError(f"bare {constant} in the JSON")

@@ -134,3 +134,22 @@ def test_bad_gains_files_are_refused(tmp_path) -> None:
     bad.write_text('{"controller": "pd_gravity", "gains": {"Kp": [1, 2, 3], "Kd": [1, 2, 3]}}')
     with pytest.raises(StudyError, match="3 values"):
         apply_gains(scenario(nasmc.Robot.example("two_link")), bad)
+
+
+def test_tune_with_no_feasible_trial_writes_no_gains_and_exits_1(tmp_path, capsys, monkeypatch) -> None:
+    from nasmc.cli import main
+    from nasmc.studies import tuning
+
+    real = tuning._constrain
+
+    def never_feasible(trial, measured, for_sampler=True) -> None:
+        real(trial, measured, for_sampler)
+        trial.set_user_attr("feasible", False)
+
+    monkeypatch.setattr(tuning, "_constrain", never_feasible)
+    out = tmp_path / "gains.json"
+    argv = ["tune", "--robot", "two_link", "--controller", "sliding_mode", "--trials", "2", "--plants", "1"]
+    status = main([*argv, "--held-out", "1", "--duration", "0.1", "--workers", "0", "--out", str(out)])
+    captured = capsys.readouterr()
+    assert status == 1 and not out.exists()
+    assert "no gains file written" in captured.out and "no trial was feasible" in captured.err

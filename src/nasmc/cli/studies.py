@@ -547,7 +547,15 @@ def _run_tune(args: argparse.Namespace) -> int:
     if target is not None:
         report["figure"] = _save(plot_tuning(report), target)
         lines.append(f"figure: {report['figure']}")
-    return _finish(report, args, lines)
+    status = _finish(report, args, lines)
+    if report["file"] is None and args.out is not None:  # the report is printed; the status says no gains came
+        print(
+            f"nasmc tune: no trial was feasible, so no gains file was written ({args.out}); widen --span, "
+            "raise --trials, or check the torque limits",
+            file=sys.stderr,
+        )
+        return 1
+    return status
 
 
 def register(commands: argparse._SubParsersAction) -> None:
