@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 
 import matplotlib.pyplot as plt
 import pytest
@@ -153,3 +154,18 @@ def test_tune_with_no_feasible_trial_writes_no_gains_and_exits_1(tmp_path, capsy
     captured = capsys.readouterr()
     assert status == 1 and not out.exists()
     assert "no gains file written" in captured.out and "no trial was feasible" in captured.err
+
+
+def test_gains_tuned_on_another_arm_with_as_many_joints_are_applied_with_a_warning(tmp_path) -> None:
+    out = tmp_path / "gains.json"
+    tune("two_link", "sliding_mode", trials=1, plants=1, held_out=1, duration=0.1, out=out, workers=0, progress=None)
+    chosen = scenario(nasmc.Robot.example("two_link"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", nasmc.NasmcWarning)
+        apply_gains(chosen, out)  # its own arm: no warning
+    content = json.loads(out.read_text())
+    content["robot"] = "another_two_joint_arm"
+    out.write_text(json.dumps(content))
+    with pytest.warns(nasmc.NasmcWarning, match="tuned on another_two_joint_arm, and is applied to two_link"):
+        applied = apply_gains(chosen, out)
+    assert applied.gains["sliding_mode"]["K1"] == content["gains"]["K1"]  # applied all the same

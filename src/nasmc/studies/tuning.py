@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -30,7 +31,7 @@ import numpy as np
 
 from ..common.output import atomic_write, check_file_target, finite_json
 from ..common.progress import Progress
-from ..errors import ParameterError, StudyError
+from ..errors import NasmcWarning, ParameterError, StudyError
 from .cluster import Runner, connect
 from .study import study
 from .study_definition import MAX_RUNS, SCALABLE_GAINS, parse_study
@@ -96,9 +97,28 @@ def apply_gains(scenario: Scenario, gains: str | Path | Mapping[str, Any]) -> Sc
                 f"{key} has {len(value)} values, {scenario.model.name} {ndof} joints"
                 + (f" (the file was tuned on {robot})" if robot else ""),
             )
+    if not _tuned_on(robot, scenario.model):  # same joint count, another arm: its θ̂(0) is another arm's
+        warnings.warn(
+            f"the gains file was tuned on {robot}, and is applied to {scenario.model.name}; "
+            "its gains (and an adaptive law's θ̂(0)) were chosen for that arm; tune this one with nasmc tune",
+            NasmcWarning,
+            stacklevel=2,
+        )
     merged = {key: dict(value) for key, value in scenario.gains.items()}
     merged[name] = {**merged.get(name, {}), **values}
     return dataclasses.replace(scenario, gains=merged, name=f"{scenario.name}, {name} gains from a gains file")
+
+
+def _tuned_on(robot: object, model: Any) -> bool:
+    """Whether a gains file's ``robot`` (an example name or a URDF path) names this model's arm."""
+    if robot is None or robot == model.name:
+        return True
+    if isinstance(robot, str) and model.urdf_path is not None:
+        try:
+            return Path(robot).resolve() == Path(model.urdf_path).resolve()
+        except (OSError, ValueError):
+            return False
+    return False
 
 
 def _plant_factors(scenario: Scenario, mass_spread: float) -> dict[str, Any]:
