@@ -346,14 +346,14 @@ def _search(seed: int, sampler: str) -> Any:
     """An Optuna study with a seeded sampler: TPE respecting the trials' constraints, or CMA-ES."""
     import optuna
 
+    chosen: Any
     if sampler == "cmaes":  # its start, the middle of each log range [1/span, span], is 1: the derived gains
         chosen = optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
-        return optuna.create_study(direction="minimize", sampler=chosen)
-    if hasattr(optuna.trial.Trial, "set_constraint"):  # Optuna >= 5
-        sampler = optuna.samplers.TPESampler(seed=seed)
+    elif hasattr(optuna.trial.Trial, "set_constraint"):  # Optuna >= 5: the trials set their constraints
+        chosen = optuna.samplers.TPESampler(seed=seed)
     else:
-        sampler = optuna.samplers.TPESampler(seed=seed, constraints_func=lambda t: t.user_attrs["constraints"])
-    return optuna.create_study(direction="minimize", sampler=sampler)
+        chosen = optuna.samplers.TPESampler(seed=seed, constraints_func=lambda t: t.user_attrs["constraints"])
+    return optuna.create_study(direction="minimize", sampler=chosen)
 
 
 def _constrain(trial: Any, measured: dict[str, Any], for_sampler: bool = True) -> None:
